@@ -1,0 +1,1 @@
+"""Approximate models: the seed's assumed modes and Hermite-cubic finite elements."""

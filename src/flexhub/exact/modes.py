@@ -1,0 +1,246 @@
+"""Exact natural frequencies, certified mode counting, mode shapes and modal models.
+
+Counting (Wittrick–Williams)
+----------------------------
+For real ω the assembled dynamic stiffness matrix of hub + beam + tip is real symmetric. The
+number of natural frequencies below ω is ``J = J₀ + s{K(ω)}``: J₀ counts the beam's
+clamped–clamped frequencies (closed form in :func:`functions.clamped_clamped_count`) and s{K}
+is the number of negative eigenvalues of K(ω). With the hub held fixed, K is the 2×2 tip
+matrix (DOFs w(L), w'(L)), whose pivots have the signs of ``P1·Dcc`` and ``Δ_c·P1``. With the
+hub free, the hub DOF adds one pivot, the Schur complement, which is the hub torque per unit
+hub rotation ``T = (EI/L) Δ_f/Δ_c``. Sylvester's law of inertia turns these signs into the
+exact count. The rigid-body mode at ω = 0 is not counted.
+
+Roots
+-----
+A coarse grid in λ is counted, every cell that holds more than one root is split until each
+holds one, and each root is refined by bisection on the sign of the scaled Δ_f (free) or Δ_c
+(clamped) to the last bit. Δ is continuous and changes sign once in each such cell, so no root
+is skipped or found twice, at any mode number: the scaled forms neither overflow nor cancel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis.modal import ModalModel
+from ..model import Hub, Model, ModeShapes
+from ..system import HubBeam
+from . import bvp
+from .functions import SMALL_LAMBDA, characteristic_real, clamped_clamped_count
+
+Dims = tuple[float, float, float, float]
+FArray = NDArray[np.float64]
+
+
+def count_below(dims: Dims, lam: FArray, hub: Hub) -> NDArray[np.int64]:
+    """Number of flexible natural frequencies with wavenumber below λ (λ = kL ≥ 0)."""
+    lam = np.asarray(lam, dtype=float)
+    c = characteristic_real(lam, *dims)
+    jc = (
+        clamped_clamped_count(lam)
+        + (c["P1"] * c["Dcc"] < 0).astype(np.int64)
+        + (c["Dc"] * c["P1"] < 0).astype(np.int64)
+    )
+    if hub == "free":
+        jc = jc + (c["Df"] * c["Dc"] < 0).astype(np.int64) - 1
+    return np.where(lam > 0, jc, 0)
+
+
+def _char(dims: Dims, lam: FArray, hub: Hub) -> FArray:
+    return characteristic_real(lam, *dims)["Df" if hub == "free" else "Dc"]
+
+
+def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
+    """Wavenumbers λ₁ < … < λₙ of the first n flexible modes."""
+    hi = (n + 2) * np.pi
+    while count_below(dims, np.array([hi]), hub)[0] < n:
+        hi *= 1.5
+    grid = np.linspace(0.0, hi, int(np.ceil(hi / (np.pi / 4))) + 1)
+    cnt = count_below(dims, grid, hub)
+    lo, up = grid[:-1], grid[1:]
+    clo, cup = cnt[:-1], cnt[1:]
+    keep = (cup > clo) & (clo < n)
+    lo, up, clo, cup = lo[keep], up[keep], clo[keep], cup[keep]
+    # Split cells holding several roots until each holds exactly one.
+    for _ in range(200):
+        multi = cup - clo > 1
+        if not multi.any():
+            break
+        mid = 0.5 * (lo[multi] + up[multi])
+        cm = count_below(dims, mid, hub)
+        lo = np.concatenate([lo[~multi], lo[multi], mid])
+        up = np.concatenate([up[~multi], mid, up[multi]])
+        clo_new = np.concatenate([clo[~multi], clo[multi], cm])
+        cup = np.concatenate([cup[~multi], cm, cup[multi]])
+        clo = clo_new
+        keep = cup > clo
+        lo, up, clo, cup = lo[keep], up[keep], clo[keep], cup[keep]
+    else:  # pragma: no cover - would need two roots closer than 2**-200 π
+        raise RuntimeError("could not isolate the natural frequencies")
+    order = np.argsort(clo)
+    lo, up, clo = lo[order], up[order], clo[order]
+    lo, up = lo[:n], up[:n]
+    if lo.size < n or not np.array_equal(clo[:n], np.arange(n)):
+        raise RuntimeError("mode counting is inconsistent")  # pragma: no cover
+    # Bisection on the sign of the scaled characteristic function.
+    flo = _char(dims, lo, hub)
+    for _ in range(80):
+        mid = 0.5 * (lo + up)
+        fm = _char(dims, mid, hub)
+        left = np.sign(fm) == np.sign(flo)
+        lo = np.where(left, mid, lo)
+        flo = np.where(left, fm, flo)
+        up = np.where(left, up, mid)
+        if np.all(up - lo <= 2.0 * np.spacing(up)):
+            break
+    return 0.5 * (lo + up)
+
+
+@dataclass(frozen=True)
+class _Modes:
+    lam: FArray  # (n,)
+    coef: NDArray[np.complex128]  # (n, 5) mass-normalised, normalised units
+    small: NDArray[np.bool_]  # which modes use the Krylov basis
+
+
+def _basis(lam: FArray, small: bool) -> bvp.Basis:
+    lc = lam.astype(complex)
+    return bvp.KrylovBasis(lc**4) if small else bvp.ExpBasis(lc)
+
+
+def _exact_modes(system: HubBeam, n: int, hub: Hub) -> _Modes:
+    dims = system.dimensionless
+    lam = natural_lambdas(dims, n, hub)
+    small = lam <= SMALL_LAMBDA
+    coef = np.empty((n, 5), dtype=complex)
+    for flag in (True, False):
+        idx = np.flatnonzero(small == flag)
+        if idx.size == 0:
+            continue
+        basis = _basis(lam[idx], flag)
+        A = bvp.system_matrix(basis, lam[idx].astype(complex) ** 4, dims)
+        if hub == "clamped":
+            A = A.copy()
+            A[:, :, 4] = 0.0
+            A[:, 4, :] = 0.0
+            A[:, 4, 4] = 1.0  # θ = 0
+        A = A / np.abs(A).max(axis=2)[:, :, None]
+        _, _, vh = np.linalg.svd(A)
+        coef[idx] = vh[:, -1, :].conj()
+    # Mass-normalise: I_hub θ² + ρ∫w² + m w(L)² + I_tip w'(L)² = 1 (w = L w̃, normalised units).
+    nq = 48 + 2 * int(np.ceil(lam.max()))
+    xq, wq = np.polynomial.legendre.leggauss(nq)
+    xq, wq = 0.5 * (xq + 1.0), 0.5 * wq
+    w = _evaluate(lam, small, coef, xq, 0)
+    # Fix the arbitrary complex phase so that the shape is real.
+    ref = np.abs(w).argmax(axis=1)
+    phase = w[np.arange(n), ref] / np.abs(w[np.arange(n), ref])
+    coef = coef / phase[:, None]
+    w = (w / phase[:, None]).real
+    end = _evaluate(lam, small, coef, np.array([1.0]), 0)[:, 0].real
+    end1 = _evaluate(lam, small, coef, np.array([1.0]), 1)[:, 0].real
+    th = coef[:, 4].real
+    L = system.length
+    mass = (
+        system.hub_inertia * th**2
+        + system.linear_density * L**3 * (w**2 @ wq)
+        + system.tip_mass * L**2 * end**2
+        + system.tip_inertia * end1**2
+    )
+    sign = np.where(hub == "free", np.sign(th), 1.0)
+    sign = np.where(
+        (sign == 0) | (np.abs(th) < 1e-14 * np.abs(w).max(axis=1)), np.sign(end) + (end == 0), sign
+    )
+    coef = coef * (sign / np.sqrt(mass))[:, None]
+    return _Modes(lam, coef, small)
+
+
+def _evaluate(
+    lam: FArray, small: NDArray[np.bool_], coef: NDArray[np.complex128], xhat: FArray, order: int
+) -> NDArray[np.complex128]:
+    out = np.empty((lam.size, xhat.size), dtype=complex)
+    for flag in (True, False):
+        idx = np.flatnonzero(small == flag)
+        if idx.size:
+            out[idx] = bvp.evaluate(_basis(lam[idx], flag), coef[idx], xhat, order)
+    return out
+
+
+def _values(system: HubBeam, modes: _Modes, kind: str, x: FArray) -> FArray:
+    """Deflection ȳ, slope ȳ', or bending moment EI w'' of each mode at x (physical units)."""
+    L = system.length
+    xhat = np.asarray(x, dtype=float).reshape(-1) / L
+    th = modes.coef[:, 4].real[:, None]
+    if kind == "deflection":
+        w = _evaluate(modes.lam, modes.small, modes.coef, xhat, 0).real
+        return L * w - (system.hub_radius + L * xhat[None, :]) * th
+    if kind == "slope":
+        return _evaluate(modes.lam, modes.small, modes.coef, xhat, 1).real - th
+    if kind == "bending_moment":
+        w2 = _evaluate(modes.lam, modes.small, modes.coef, xhat, 2).real
+        return system.bending_stiffness * w2 / L
+    raise ValueError(f"unknown output kind {kind!r}")
+
+
+def mode_shapes(system: HubBeam, n: int, x: FArray, hub: Hub) -> ModeShapes:
+    modes = _exact_modes(system, n, hub)
+    omega = system.frequency_scale * modes.lam**2
+    th = modes.coef[:, 4].real if hub == "free" else np.zeros(n)
+    ei = system.bending_stiffness
+    return ModeShapes(
+        omega,
+        x,
+        th,
+        _values(system, modes, "deflection", x),
+        _values(system, modes, "slope", x),
+        _values(system, modes, "bending_moment", x) / ei,
+    )
+
+
+def hub_laurent_constant(model: Model, radius: float) -> float:
+    """a₀ of θ/u = a₋₁/s² + a₀ + a₁ s² + …, by the trapezoidal rule on |s²| = radius."""
+    p = radius * np.exp(2j * np.pi * (np.arange(64) + 0.5) / 64)
+    g = model.hub_angle(np.sqrt(p))
+    return float(np.mean(g).real)
+
+
+def modal_data(model: Model, n: int, damping: float, static_correction: bool) -> ModalModel:
+    system = model.system
+    modes = _exact_modes(system, n, "free")
+    omega = system.frequency_scale * modes.lam**2
+    theta = modes.coef[:, 4].real
+
+    def values(kind: str, x: FArray) -> FArray:
+        return _values(system, modes, kind, x)
+
+    static = None
+    if static_correction:
+        hub0 = hub_laurent_constant(model, 0.5 * omega[0] ** 2)
+        hub_corr = hub0 - float(np.sum(theta**2 / omega**2))
+
+        def static(kind: str, x: FArray | None) -> FArray:
+            if kind == "hub_angle":
+                return np.asarray(hub_corr)
+            xa = np.asarray(x, dtype=float)
+            full = {
+                "deflection": model.deflection,
+                "slope": model.slope,
+                "bending_moment": model.bending_moment,
+            }[kind](0.0, xa).real
+            kept = (theta[:, None] * values(kind, xa) / omega[:, None] ** 2).sum(axis=0)
+            return full - kept.reshape(xa.shape)
+
+    return ModalModel(
+        system,
+        omega,
+        theta,
+        values,
+        system.total_inertia,
+        damping,
+        static,
+        name=f"exact modal ({n} modes{' + static' if static_correction else ''})",
+    )

@@ -1,0 +1,290 @@
+"""The exact transfer functions θ̄/ū and ȳ(x)/ū at any complex s.
+
+Formulation (and why)
+---------------------
+The beam equation is solved exactly; there is no series truncation anywhere. In dimensionless
+form (x̂ = x/L, μ = λ⁴ = −s²ρL⁴/EI, see :mod:`flexhub.exact.functions`) the solution at one s
+is fixed by five linear conditions: two at the root, two at the tip, one for the hub.
+
+* **Hub angle** (the fast path). Eliminating the tip conditions by hand gives
+  ``θ̄/ū = (L/EI) Δ_c(λ)/Δ_f(λ)`` with the clamped- and free-hub characteristic functions in a
+  product form whose every term has degree ≤ 1 in cosh/sinh and in cos/sin. Multiplying
+  numerator and denominator by ``4e^{−λ}e^{iλ}`` (λ in the sector 0 ≤ arg λ ≤ π/4) makes
+  every term bounded, so the plain cosh/sinh form's overflow near |σL| ≈ 710 and its
+  catastrophic cancellation never occur. About 60 flops and three exponentials per point.
+* **Deflection, slope, bending moment.** For |λ| > 1.5 the 5×5 system is solved in the
+  exponential basis ``e^{−λx̂}, e^{−λ(1−x̂)}, e^{iλx̂}, e^{iλ(1−x̂)}`` (each of modulus ≤ 1 on
+  [0, 1]), one batched LAPACK solve per frequency, then evaluated at every x.
+* For |λ| ≤ 1.5 all outputs use the Krylov functions (the paper's f, f′, f″, f‴) summed as
+  power series, with the rigid-body part ``(r + x)θ`` and the factor μ taken out analytically.
+  This keeps full accuracy down to s = 0, where the deflection has a finite limit and the hub
+  angle the rigid double pole 1/(J s²).
+* For |λ| > 10³⁰ the hub inertia alone is left: θ̄/ū = 1/(I_hub s²) to within 10⁻³⁰.
+
+At s = 0 and exactly on a pole the result is complex infinity (inf + 0j), without warnings.
+The functions have real coefficients, so G(conj s) = conj G(s) holds exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..analysis.modal import ModalModel, inverse_square
+from ..analysis.statespace import StateSpaceModel
+from ..model import Hub, Model, ModeShapes, Output, check_hub, check_x
+from ..system import HubBeam
+from . import bvp
+from .functions import (
+    SMALL_LAMBDA,
+    canonical_lambda,
+    characteristic_complex,
+    krylov,
+    krylov_h,
+)
+
+Array = NDArray[np.complex128]
+_HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
+
+
+def _safe_ratio(num: Array, den: Array) -> Array:
+    out = np.full(np.broadcast_shapes(num.shape, den.shape), complex(np.inf, 0.0))
+    nb, db = np.broadcast_arrays(num, den)
+    ok = db != 0
+    out[ok] = nb[ok] / db[ok]
+    return out
+
+
+class ExactModel(Model):
+    """The exact (infinite-dimensional) model of a :class:`~flexhub.HubBeam`.
+
+    Frequencies ``s`` are in rad/s (any complex array-like) and positions ``x`` in the
+    system's length unit, in [0, L]; they broadcast like numpy.
+    """
+
+    def __init__(self, system: HubBeam | None = None) -> None:
+        self.system = HubBeam.paper() if system is None else system
+        sysm = self.system
+        self._dims = sysm.dimensionless
+        self._wref = sysm.frequency_scale
+        self._L = sysm.length
+        self._EI = sysm.bending_stiffness
+
+    @property
+    def name(self) -> str:
+        return "exact"
+
+    def __repr__(self) -> str:
+        return f"ExactModel({self.system!r})"
+
+    def _mu_huge(self, s: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """μ = −(s/ω_ref)², and where |λ| > 1e30 (there μ is set to 0, unused)."""
+        z = s / self._wref
+        huge = np.abs(z) > _HUGE_Z
+        z = np.where(huge, 0.0, z)
+        return -(z * z), huge
+
+    # ------------------------------------------------------------------ small-|λ| pieces
+    def _small_tip(self, mu: Array) -> tuple[Array, Array, Array, Array]:
+        """det, N_C/μ, N_D/μ and Den/μ of the Krylov 2×2 tip system (see module docstring).
+
+        θ̄ = (L/EI) det / (μ Den'), and w''(0)L, w'''(0)L² are (N_C', N_D') θ̄ / det.
+        """
+        r, m, j, h = self._dims
+        f0, f1, f2, f3 = krylov(mu)
+        m11 = mu * (f3 + m * f2)
+        m12 = f0 + m * mu * f3
+        m21 = f0 - j * mu * f1
+        m22 = f1 - j * mu * f2
+        rhs1 = -((r * f1 + f2) + m * (r * f0 + f1))
+        rhs2 = -((r * f2 + f3) - j * (r * mu * f3 + f0))
+        det = m11 * m22 - m12 * m21
+        nc = rhs1 * m22 - m12 * rhs2
+        nd = m11 * rhs2 - rhs1 * m21
+        den = -h * det + r * nd - nc
+        return det, nc, nd, den
+
+    # ------------------------------------------------------------------ hub angle
+    def hub_angle(self, s: ArrayLike) -> Array:
+        sa = np.asarray(s, dtype=complex)
+        mu, huge = self._mu_huge(sa)
+        amu = np.abs(mu)
+        out = np.empty(sa.shape, dtype=complex)
+        scale = self._L / self._EI
+        small = amu <= SMALL_LAMBDA**4
+        large = ~(small | huge)
+        if small.any():
+            m = mu[small]
+            det, _, _, den = self._small_tip(m)
+            out[small] = _safe_ratio(scale * det, m * den)
+        if large.any():
+            lam, flip = canonical_lambda(mu[large])
+            dc, df = characteristic_complex(lam, *self._dims)
+            g = _safe_ratio(scale * dc, df)
+            out[large] = np.where(flip, g.conj(), g)
+        if huge.any():
+            out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
+        return _real_on_axes(out, mu)
+
+    # ------------------------------------------------------------------ fields
+    def _fields(self, s: ArrayLike, x: ArrayLike, order: int) -> Array:
+        """Relative field ``d^order ȳ/dx̂^order`` per unit *normalised* torque ũ = uL/EI.
+
+        Returns ``ȳ/L`` for order 0, ``ȳ'`` for order 1, ``L w''`` for 2 and ``L² w'''`` for 3.
+        """
+        sa = np.asarray(s, dtype=complex)
+        xhat = check_x(self.system, x) / self._L
+        shape = np.broadcast_shapes(sa.shape, xhat.shape)
+        sb = np.broadcast_to(sa, shape).reshape(-1)
+        xb = np.broadcast_to(xhat, shape).reshape(-1)
+        # Solve once per distinct frequency, then evaluate at every position.
+        su, inv = np.unique(sb, return_inverse=True)
+        mu, huge = self._mu_huge(su)
+        amu = np.abs(mu)
+        out = np.empty(sb.shape, dtype=complex)
+        small = amu <= SMALL_LAMBDA**4
+        large = ~(small | huge)
+        rhat = self._dims[0]
+        for mask, kind in ((small, "small"), (large, "large"), (huge, "huge")):
+            if not mask.any():
+                continue
+            idx = np.flatnonzero(mask)
+            sel = np.isin(inv, idx)
+            pos = np.searchsorted(idx, inv[sel])
+            xs = xb[sel]
+            if kind == "small":
+                out[sel] = self._small_field(mu[idx][pos], xs, order)
+            elif kind == "large":
+                lam, flip = canonical_lambda(mu[idx])
+                basis = bvp.ExpBasis(lam)
+                coef = bvp.solve(basis, lam**4, self._dims)
+                w = (
+                    np.einsum(
+                        "pj,pj->p",
+                        _exp_values_pointwise(lam[pos], xs, order),
+                        coef[pos, :4],
+                    )
+                    * lam[pos] ** order
+                )
+                theta = coef[pos, 4]
+                rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
+                f = w - rigid
+                out[sel] = np.where(flip[pos], f.conj(), f)
+            else:
+                shat = np.asarray(su[idx][pos] / self._wref, dtype=np.complex128)
+                th = inverse_square(shat) / self._dims[3]
+                interior = xs > 0
+                if order == 0:
+                    out[sel] = np.where(interior, -(rhat + xs) * th, 0.0)
+                elif order == 1:
+                    out[sel] = np.where(interior, -th, 0.0)
+                else:
+                    out[sel] = 0.0
+        return _real_on_axes(out, np.broadcast_to(mu[inv], sb.shape)).reshape(shape)
+
+    def _small_field(self, mu: Array, xs: NDArray[np.float64], order: int) -> Array:
+        det, nc, nd, den = self._small_tip(mu)
+        r = self._dims[0]
+        t = mu * xs**4
+        g0, g1, g2, g3 = krylov(t)
+        if order == 0:
+            h0, h1 = krylov_h(t)
+            num = det * xs**4 * (r * h0 + xs * h1) + nc * xs**2 * g2 + nd * xs**3 * g3
+        elif order == 1:
+            h0, _ = krylov_h(t)
+            num = det * (r * xs**3 * g3 + xs**4 * h0) + nc * xs * g1 + nd * xs**2 * g2
+        elif order == 2:
+            num = det * (r * xs**2 * g2 + xs**3 * g3) + nc * g0 + nd * xs * g1
+        else:
+            num = det * (r * xs * g1 + xs**2 * g2) + nc * mu * xs**3 * g3 + nd * g0
+        return _safe_ratio(num, den)
+
+    def deflection(self, s: ArrayLike, x: ArrayLike) -> Array:
+        return self._fields(s, x, 0) * (self._L**2 / self._EI)
+
+    def slope(self, s: ArrayLike, x: ArrayLike) -> Array:
+        return self._fields(s, x, 1) * (self._L / self._EI)
+
+    def bending_moment(self, s: ArrayLike, x: ArrayLike) -> Array:
+        return self._fields(s, x, 2)
+
+    def shear_force(self, s: ArrayLike, x: ArrayLike) -> Array:
+        """``EI w'''(x, s)/ū(s)``, the shear term of the tip condition (Eq. 7's sign)."""
+        return self._fields(s, x, 3) / self._L
+
+    # ------------------------------------------------------------------ modes
+    def natural_frequencies(self, n: int | None = 10, hub: Hub = "free") -> NDArray[np.float64]:
+        """The first ``n`` exact natural frequencies (rad/s), certified by mode counting.
+
+        ``hub="free"`` gives the poles of θ/u, ``hub="clamped"`` its zeros (the hub held
+        fixed). See :mod:`flexhub.exact.modes`.
+        """
+        from .modes import natural_lambdas
+
+        if n is None:
+            n = 10
+        lam = natural_lambdas(self._dims, _check_n(n), check_hub(hub))
+        return self._wref * lam**2
+
+    def mode_count(self, omega: ArrayLike, hub: Hub = "free") -> NDArray[np.int64]:
+        """How many flexible natural frequencies lie strictly below ω (Wittrick–Williams)."""
+        from .modes import count_below
+
+        w = np.asarray(omega, dtype=float)
+        if np.any(~np.isfinite(w)) or np.any(w < 0):
+            raise ValueError("omega must be finite and >= 0 (rad/s)")
+        return count_below(self._dims, np.sqrt(w / self._wref), check_hub(hub))
+
+    def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
+        from .modes import mode_shapes
+
+        xa = check_x(self.system, x).reshape(-1)
+        return mode_shapes(self.system, _check_n(n), xa, check_hub(hub))
+
+    # ------------------------------------------------------------------ modal models
+    def modal_model(
+        self, n: int, damping: float = 0.0, static_correction: bool = False
+    ) -> ModalModel:
+        """The exact modal expansion truncated to ``n`` flexible modes.
+
+        With ``static_correction`` the left-out modes' static contribution is added as a
+        constant, computed exactly from the closed form (Laurent coefficient at s = 0).
+        """
+        from .modes import modal_data
+
+        return modal_data(self, _check_n(n), damping, static_correction)
+
+    def state_space(
+        self,
+        outputs: tuple[str | Output, ...] = ("hub",),
+        damping: float = 0.0,
+        n_modes: int = 10,
+        static_correction: bool = False,
+    ) -> StateSpaceModel:
+        """Reduced-order state space from ``n_modes`` exact modes plus the rigid-body mode."""
+        return self.modal_model(n_modes, damping, static_correction).state_space(outputs)
+
+
+def _real_on_axes(g: Array, mu: Array) -> Array:
+    """On real μ (s real or on the jω axis) the exact answer is real: drop rounding noise."""
+    return np.where(mu.imag == 0, g.real + 0j, g)
+
+
+def _check_n(n: int) -> int:
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n = {n!r} is out of range: it must be an integer >= 1")
+    return int(n)
+
+
+def _exp_values_pointwise(lam: Array, xs: NDArray[np.float64], order: int) -> Array:
+    """Exponential-basis functions (normalised derivative ``order``) at paired (λ, x̂)."""
+    phi = np.stack(
+        [
+            np.exp(-lam * xs),
+            np.exp(-lam * (1.0 - xs)),
+            np.exp(1j * lam * xs),
+            np.exp(1j * lam * (1.0 - xs)),
+        ],
+        axis=-1,
+    )
+    return phi * bvp._P**order

@@ -1,0 +1,206 @@
+"""The physical model: a rigid hub, an Euler–Bernoulli appendage and a tip body.
+
+All quantities are plain floats in one consistent unit system (the paper's Table 1 is in
+slug–ft–s with forces in lbf). Nothing in the numerical core depends on the choice of units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = ["HubBeam"]
+
+# field name -> (description, strictly positive?)
+_FIELDS: dict[str, tuple[str, bool]] = {
+    "hub_inertia": ("hub moment of inertia I_hub", True),
+    "hub_radius": ("hub radius r", False),
+    "length": ("appendage length L", True),
+    "linear_density": ("appendage mass per unit length rho", True),
+    "youngs_modulus": ("Young's modulus E", True),
+    "area_moment": ("cross-section area moment I", True),
+    "tip_mass": ("tip mass m", False),
+    "tip_inertia": ("tip rotary inertia I_tip", False),
+}
+_OPTIONAL = {"tip_mass", "tip_inertia"}
+_LABELS = {"name", "units"}
+
+
+def _check_number(field: str, value: Any, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{field} must be a real number, got {type(value).__name__} {value!r}")
+    v = float(value)
+    allowed = "a finite number > 0" if positive else "a finite number >= 0"
+    if not math.isfinite(v):
+        raise ValueError(f"{field} = {value!r} is not allowed: it must be {allowed}")
+    if (positive and v <= 0.0) or (not positive and v < 0.0):
+        raise ValueError(f"{field} = {value!r} is out of range: it must be {allowed}")
+    return v
+
+
+@dataclass(frozen=True)
+class HubBeam:
+    """A rigid hub turning about one axis, a cantilevered Euler–Bernoulli beam and a tip body.
+
+    Parameters
+    ----------
+    hub_inertia
+        Moment of inertia of the rigid hub about its spin axis, ``I_hub`` (mass·length²).
+    hub_radius
+        Radius ``r`` of the hub at which the beam is clamped (length).
+    length
+        Beam length ``L`` (length).
+    linear_density
+        Beam mass per unit length ``ρ`` (mass/length).
+    youngs_modulus
+        Young's modulus ``E`` (force/length²).
+    area_moment
+        Second moment of area ``I`` of the cross-section (length⁴).
+    tip_mass
+        Concentrated tip mass ``m`` (mass).
+    tip_inertia
+        Rotary inertia ``I_tip`` of the tip body about its centre (mass·length²).
+    name, units
+        Free-text labels, used only for display.
+    """
+
+    hub_inertia: float
+    hub_radius: float
+    length: float
+    linear_density: float
+    youngs_modulus: float
+    area_moment: float
+    tip_mass: float = 0.0
+    tip_inertia: float = 0.0
+    name: str = dataclasses.field(default="custom", compare=False)
+    units: str = dataclasses.field(default="consistent units", compare=False)
+
+    def __post_init__(self) -> None:
+        for field, (_, positive) in _FIELDS.items():
+            object.__setattr__(self, field, _check_number(field, getattr(self, field), positive))
+        for label in ("name", "units"):
+            if not isinstance(getattr(self, label), str):
+                raise ValueError(f"{label} must be a string, got {getattr(self, label)!r}")
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def paper(cls) -> HubBeam:
+        """Table 1 of Elgohary & Turner (the seed paper), in slug, ft, s and lbf."""
+        return cls(
+            hub_inertia=8.0,
+            hub_radius=1.0,
+            length=4.0,
+            linear_density=0.0271875,
+            youngs_modulus=0.1584e10,
+            area_moment=0.47095e-7,
+            tip_mass=0.1569,
+            tip_inertia=0.0018,
+            name="Elgohary & Turner, Table 1",
+            units="slug-ft-s (lbf)",
+        )
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> HubBeam:
+        """Build a system from a mapping whose keys are the field names.
+
+        ``tip_mass`` and ``tip_inertia`` default to 0; ``name`` and ``units`` are optional labels.
+        Unknown or missing keys raise ``ValueError``.
+        """
+        if not isinstance(data, Mapping):
+            raise ValueError(f"system must be a mapping of field names, got {type(data).__name__}")
+        allowed = set(_FIELDS) | _LABELS
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise ValueError(
+                f"unknown parameter {unknown[0]!r}: allowed keys are {', '.join(sorted(allowed))}"
+            )
+        missing = [f for f in _FIELDS if f not in _OPTIONAL and f not in data]
+        if missing:
+            raise ValueError(
+                f"missing required parameter {missing[0]!r} ({_FIELDS[missing[0]][0]})"
+            )
+        return cls(**dict(data))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> HubBeam:
+        """Read a system from a TOML file whose top-level keys are the field names."""
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ValueError(f"system file {str(p)!r} does not exist") from None
+        except OSError as exc:
+            raise ValueError(f"system file {str(p)!r} cannot be read: {exc.strerror}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"system file {str(p)!r} is not valid TOML: {exc}") from None
+        data.setdefault("name", p.stem)
+        return cls.from_dict(data)
+
+    def replace(self, **changes: Any) -> HubBeam:
+        """Return a copy with some fields changed (validated like the original)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields and labels as a plain dict (round-trips through :meth:`from_dict`)."""
+        return dataclasses.asdict(self)
+
+    # ----------------------------------------------------------------- derived quantities
+    @property
+    def bending_stiffness(self) -> float:
+        """Bending stiffness ``EI`` (force·length²)."""
+        return self.youngs_modulus * self.area_moment
+
+    @property
+    def beam_mass(self) -> float:
+        """Beam mass ``ρL``."""
+        return self.linear_density * self.length
+
+    @property
+    def beam_inertia(self) -> float:
+        """Beam moment of inertia about the hub axis, ``ρ((r+L)³ − r³)/3``."""
+        r, L = self.hub_radius, self.length
+        return self.linear_density * ((r + L) ** 3 - r**3) / 3.0
+
+    @property
+    def total_inertia(self) -> float:
+        """Rigid-body inertia ``J`` of Eq. 8: hub + beam + tip mass + tip inertia about the axis."""
+        r, L = self.hub_radius, self.length
+        tip = self.tip_mass * (r + L) ** 2 + self.tip_inertia
+        return self.hub_inertia + tip + self.beam_inertia
+
+    @property
+    def frequency_scale(self) -> float:
+        """``sqrt(EI / (ρ L⁴))`` in rad/s: the natural unit of frequency of the beam.
+
+        A frequency ω corresponds to the dimensionless wavenumber ``λ = kL`` with
+        ``λ² = ω / frequency_scale``.
+        """
+        return math.sqrt(self.bending_stiffness / (self.linear_density * self.length**4))
+
+    @property
+    def dimensionless(self) -> tuple[float, float, float, float]:
+        """``(r/L, m/(ρL), I_tip/(ρL³), I_hub/(ρL³))``: the four ratios the solution depends on."""
+        rl = self.linear_density * self.length
+        return (
+            self.hub_radius / self.length,
+            self.tip_mass / rl,
+            self.tip_inertia / (rl * self.length**2),
+            self.hub_inertia / (rl * self.length**2),
+        )
+
+    def describe(self) -> dict[str, float]:
+        """Derived quantities, for display."""
+        return {
+            "bending_stiffness": self.bending_stiffness,
+            "beam_mass": self.beam_mass,
+            "beam_inertia": self.beam_inertia,
+            "total_inertia": self.total_inertia,
+            "frequency_scale": self.frequency_scale,
+        }

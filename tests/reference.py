@@ -1,0 +1,158 @@
+"""Independent high-precision references, written apart from the code under test.
+
+The BVP is solved in *dimensional* form with the raw Krylov functions
+S, T, U, V = (cosh ± cos)/2, (sinh ± sin)/2 of kx, at a working precision raised with |kL| so
+that their catastrophic cancellation is harmless. Nothing here imports flexhub's numerics.
+"""
+
+from __future__ import annotations
+
+import mpmath as mp
+
+from flexhub import HubBeam
+
+
+def _prec(kl: mp.mpc) -> int:
+    return int(50 + 2 * (abs(mp.re(kl)) + abs(mp.im(kl))) / mp.log(10)) + 10
+
+
+def solve_bvp_mp(system: HubBeam, s: complex, digits: int = 50) -> dict:
+    """Coefficients (A, B, C, D) of w = A S + B T + C U + D V, and θ, for u = 1."""
+    with mp.workdps(60):
+        EI = mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)
+        rho = mp.mpf(system.linear_density)
+        k0 = mp.root(-rho * mp.mpc(s) ** 2 / EI, 4)
+        dps = max(digits, _prec(k0 * system.length))
+    with mp.workdps(dps):
+        EI = mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)
+        rho = mp.mpf(system.linear_density)
+        L = mp.mpf(system.length)
+        r = mp.mpf(system.hub_radius)
+        m = mp.mpf(system.tip_mass)
+        It = mp.mpf(system.tip_inertia)
+        Ih = mp.mpf(system.hub_inertia)
+        s = mp.mpc(s)
+        k = mp.root(-rho * s**2 / EI, 4)
+        z = k * L
+        S = (mp.cosh(z) + mp.cos(z)) / 2
+        T = (mp.sinh(z) + mp.sin(z)) / 2
+        U = (mp.cosh(z) - mp.cos(z)) / 2
+        V = (mp.sinh(z) - mp.sin(z)) / 2
+        # w, w', w'', w''' at L as rows over (A, B, C, D)
+        w = [S, T, U, V]
+        w1 = [k * V, k * S, k * T, k * U]
+        w2 = [k**2 * U, k**2 * V, k**2 * S, k**2 * T]
+        w3 = [k**3 * T, k**3 * U, k**3 * V, k**3 * S]
+        M = mp.matrix(5, 5)
+        rhs = mp.matrix(5, 1)
+        # w(0) = r θ ; w'(0) = θ
+        M[0, 0] = 1
+        M[0, 4] = -r
+        M[1, 1] = k
+        M[1, 4] = -1
+        for j in range(4):
+            M[2, j] = EI * w3[j] - m * s**2 * w[j]
+            M[3, j] = EI * w2[j] + It * s**2 * w1[j]
+        # I_hub s² θ + EI (r w'''(0) − w''(0)) = 1
+        M[4, 2] = -EI * k**2
+        M[4, 3] = EI * r * k**3
+        M[4, 4] = Ih * s**2
+        rhs[4] = 1
+        sol = mp.lu_solve(M, rhs)
+        return {"k": k, "coef": [sol[i] for i in range(4)], "theta": sol[4], "dps": dps}
+
+
+def reference(system: HubBeam, s: complex, xs: list[float] = ()) -> dict:
+    """θ/u and, at each x, ȳ/u, ȳ'/u and M/u (M = EI w''), as Python complex numbers."""
+    sol = solve_bvp_mp(system, s)
+    with mp.workdps(sol["dps"]):
+        k = sol["k"]
+        A, B, C, D = sol["coef"]
+        th = sol["theta"]
+        EI = mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)
+        out: dict = {"theta": complex(th), "deflection": [], "slope": [], "moment": []}
+        for x in xs:
+            z = k * mp.mpf(x)
+            S = (mp.cosh(z) + mp.cos(z)) / 2
+            T = (mp.sinh(z) + mp.sin(z)) / 2
+            U = (mp.cosh(z) - mp.cos(z)) / 2
+            V = (mp.sinh(z) - mp.sin(z)) / 2
+            w = A * S + B * T + C * U + D * V
+            w1 = k * (A * V + B * S + C * T + D * U)
+            w2 = k**2 * (A * U + B * V + C * S + D * T)
+            out["deflection"].append(complex(w - (mp.mpf(system.hub_radius) + mp.mpf(x)) * th))
+            out["slope"].append(complex(w1 - th))
+            out["moment"].append(complex(EI * w2))
+        return out
+
+
+def char_clamped_mp(system: HubBeam, lam: mp.mpf) -> mp.mpf:
+    """Clamped-hub frequency equation in λ = kL (cantilever with tip mass and inertia)."""
+    L = mp.mpf(system.length)
+    rl = mp.mpf(system.linear_density) * L
+    a = mp.mpf(system.tip_mass) / rl * lam
+    b = mp.mpf(system.tip_inertia) / (rl * L**2) * lam**3
+    ch, sh, c, s = mp.cosh(lam), mp.sinh(lam), mp.cos(lam), mp.sin(lam)
+    return 1 + ch * c - a * (ch * s - c * sh) - b * (ch * s + c * sh) + a * b * (1 - ch * c)
+
+
+def char_free_mp(system: HubBeam, lam: mp.mpf) -> mp.mpf:
+    """Free-hub frequency equation: the hub torque needed for unit hub rotation, times Δ_c.
+
+    Built from the 2×2 tip system of the raw Krylov functions (Cramer), not from any
+    simplified product form.
+    """
+    L = mp.mpf(system.length)
+    rl = mp.mpf(system.linear_density) * L
+    a = mp.mpf(system.tip_mass) / rl * lam
+    b = mp.mpf(system.tip_inertia) / (rl * L**2) * lam**3
+    rh = mp.mpf(system.hub_radius) / L
+    H = mp.mpf(system.hub_inertia) / (rl * L**2)
+    ch, sh, c, s = mp.cosh(lam), mp.sinh(lam), mp.cos(lam), mp.sin(lam)
+    S, T, U, V = (ch + c) / 2, (sh + s) / 2, (ch - c) / 2, (sh - s) / 2
+    A, B = rh, 1 / lam
+    m11, m12, m21, m22 = V + a * U, S + a * V, S - b * T, T - b * U
+    r1 = -(A * (T + a * S) + B * (U + a * T))
+    r2 = -(A * (U - b * V) + B * (V - b * S))
+    det = m11 * m22 - m12 * m21
+    Cc = (r1 * m22 - m12 * r2) / det
+    Dd = (m11 * r2 - r1 * m21) / det
+    torque = -H * lam**4 + lam**2 * (rh * lam * Dd - Cc)
+    return torque * det
+
+
+def roots_mp(system: HubBeam, guesses, hub: str, digits: int = 40) -> list[float]:
+    """Refine each guess (λ) to a root of the characteristic equation at high precision."""
+    f = char_free_mp if hub == "free" else char_clamped_mp
+    out = []
+    for g in guesses:
+        with mp.workdps(int(digits + 2 * g / 2.3) + 10):
+            g0 = mp.mpf(g)
+            scale = mp.cosh(g0) * (1 + g0**8)  # the equations grow like λ⁸ cosh λ
+            root = mp.findroot(
+                lambda lam, scale=scale: f(system, lam) / scale, g0, tol=mp.mpf(10) ** (-2 * digits)
+            )
+            out.append(float(root))
+    return out
+
+
+SYSTEMS = {
+    "paper": HubBeam.paper(),
+    "no_tip": HubBeam.paper().replace(tip_mass=0.0, tip_inertia=0.0),
+    "zero_radius": HubBeam.paper().replace(hub_radius=0.0),
+    "heavy_tip": HubBeam.paper().replace(tip_mass=100 * HubBeam.paper().beam_mass),
+    "soft_hub": HubBeam.paper().replace(hub_inertia=1e-3 * HubBeam.paper().beam_inertia),
+    "stiff_hub": HubBeam.paper().replace(hub_inertia=1e7 * HubBeam.paper().beam_inertia),
+    "si_steel": HubBeam(
+        hub_inertia=5.0,
+        hub_radius=0.3,
+        length=2.0,
+        linear_density=2.7,
+        youngs_modulus=70e9,
+        area_moment=8.3e-10,
+        tip_mass=0.5,
+        tip_inertia=2e-3,
+        name="SI aluminium strip",
+        units="SI",
+    ),
+}

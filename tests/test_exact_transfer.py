@@ -1,0 +1,220 @@
+"""ExactModel transfer functions against independent references.
+
+References: an mpmath solution of the BVP at ≥50 digits in raw cosh/cos form (tests/reference.py),
+and shooting with scipy's solve_ivp on the ODE.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from flexhub import ExactModel, HubBeam
+from reference import SYSTEMS, reference
+
+
+def _grid(system):
+    ws = np.logspace(-3, 7, 31)
+    wr = system.frequency_scale
+    pts = [1j * w for w in ws]
+    # complex s in both half-planes and real s > 0, with |λ| from 0.05 to 300
+    for lam in (0.05, 0.8, 1.4, 1.6, 3.0, 12.0, 300.0):
+        for ang in (0.1, 0.7, 1.3, 2.2, 3.0, -0.4, -2.0, 0.0):
+            pts.append(wr * lam**2 * np.exp(1j * ang))
+    return pts
+
+
+@pytest.fixture(scope="module", params=sorted(SYSTEMS))
+def case(request):
+    system = SYSTEMS[request.param]
+    model = ExactModel(system)
+    xs = [0.0, 0.37 * system.length, 0.8 * system.length, system.length]
+    pts = _grid(system)
+    refs = [reference(system, s, xs) for s in pts]
+    # keep away from poles and zeros (within 1e-6 relative)
+    keep = [i for i, s in enumerate(pts) if _far(model, s)]
+    return system, model, xs, [pts[i] for i in keep], [refs[i] for i in keep]
+
+
+def _far(model, s):
+    w = abs(s)
+    for hub in ("free", "clamped"):
+        wn = model.natural_frequencies(40, hub=hub) if hasattr(model, "mode_count") else []
+        if np.any(np.abs(np.asarray(wn) - w) < 1e-6 * w):
+            return False
+    return True
+
+
+def test_hub_angle_matches_mpmath(case):
+    _, model, _, pts, refs = case
+    got = model.hub_angle(np.array(pts))
+    want = np.array([r["theta"] for r in refs])
+    np.testing.assert_array_less(np.abs(got - want) / np.abs(want), 1e-10)
+
+
+@pytest.mark.parametrize("key", ["deflection", "slope", "moment"])
+def test_fields_match_mpmath(case, key):
+    _, model, xs, pts, refs = case
+    func = {"deflection": model.deflection, "slope": model.slope, "moment": model.bending_moment}[
+        key
+    ]
+    got = func(np.array(pts)[:, None], np.array(xs)[None, :])
+    want = np.array([r[key] for r in refs])
+    scale = np.abs(want).max(axis=1, keepdims=True)
+    np.testing.assert_array_less(np.abs(got - want) / scale, 1e-10)
+
+
+def _shoot(system, s):
+    """θ/u and ȳ(L)/u by shooting on EI w'''' + ρ s² w = 0 with solve_ivp (DOP853)."""
+    EI, rho, L, r = (
+        system.bending_stiffness,
+        system.linear_density,
+        system.length,
+        system.hub_radius,
+    )
+    m, It, Ih = system.tip_mass, system.tip_inertia, system.hub_inertia
+
+    def rhs(x, y):
+        return [y[1], y[2], y[3], -rho * s**2 / EI * y[0]]
+
+    ends = []
+    for y0 in ([r, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]):
+        sol = solve_ivp(
+            rhs, (0, L), np.array(y0, dtype=complex), method="DOP853", rtol=1e-13, atol=1e-14
+        )
+        ends.append(sol.y[:, -1])
+    # unknowns θ, w''(0)=C, w'''(0)=D ; tip shear, tip moment, hub equation
+    M = np.zeros((3, 3), dtype=complex)
+    for j, e in enumerate(ends):
+        M[0, j] = EI * e[3] - m * s**2 * e[0]
+        M[1, j] = EI * e[2] + It * s**2 * e[1]
+    M[2] = [Ih * s**2, -EI, EI * r]
+    th, C, D = np.linalg.solve(M, [0, 0, 1])
+    wL = th * ends[0][0] + C * ends[1][0] + D * ends[2][0]
+    return th, wL - (r + L) * th
+
+
+@pytest.mark.parametrize("name", ["paper", "heavy_tip", "zero_radius"])
+@pytest.mark.parametrize("s", [2j, 9j, 40j, 3 + 4j, -1 + 20j, 6.0])
+def test_against_numerical_integration(name, s):
+    system = SYSTEMS[name]
+    model = ExactModel(system)
+    th, yL = _shoot(system, s)
+    assert abs(model.hub_angle(s) - th) <= 1e-7 * abs(th)
+    assert abs(model.deflection(s, system.length) - yL) <= 1e-7 * abs(yL)
+
+
+def test_rigid_and_high_frequency_limits():
+    p = HubBeam.paper()
+    m = ExactModel(p)
+    w = np.array([1e-6, 1e-5, 1e-4])
+    g = m.hub_angle(1j * w)
+    np.testing.assert_allclose(g, 1 / (p.total_inertia * (1j * w) ** 2), rtol=1e-9)
+    s = 1j * np.array([1e9, 1e12, 1e20, 1e80, 1e200])
+    np.testing.assert_allclose(m.hub_angle(s), (1 / s) ** 2 / p.hub_inertia, rtol=1e-4)
+
+
+def test_infinity_at_zero_and_no_nan_anywhere():
+    m = ExactModel()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        g0 = m.hub_angle(0.0)
+        assert np.isinf(g0.real) and not np.isnan(g0.imag)
+        rng = np.random.default_rng(1)
+        mag = 10.0 ** rng.uniform(-8, 250, 4000)
+        s = mag * np.exp(1j * rng.uniform(-np.pi, np.pi, mag.size))
+        s = np.concatenate([s, [0.0, 1e-300, 1e300, 1e300j, -1e300 + 1e300j]])
+        for f in (m.hub_angle(s), m.deflection(s[:, None], [0.0, 1.0, 4.0])):
+            assert not np.isnan(f).any()
+        d0 = m.deflection(0.0, [1.0, 4.0])  # finite static limit at s = 0
+        assert np.all(np.isfinite(d0))
+
+
+def test_deflection_at_zero_is_the_small_s_limit():
+    m = ExactModel()
+    d0 = m.deflection(0.0, [1.0, 4.0])
+    d = m.deflection(1e-4j, [1.0, 4.0])
+    np.testing.assert_allclose(d0, d, rtol=1e-8)
+
+
+def test_broadcasting_shapes():
+    m = ExactModel()
+    s = 1j * np.linspace(1, 100, 7)
+    x = np.linspace(0, 4, 5)
+    assert m.deflection(s[:, None], x[None, :]).shape == (7, 5)
+    assert m.slope(s, 2.0).shape == (7,)
+    assert m.hub_angle(s.reshape(7, 1)).shape == (7, 1)
+    with pytest.raises(ValueError, match=r"x must lie in \[0, 4\]"):
+        m.deflection(1j, 4.5)
+
+
+systems = st.builds(
+    HubBeam,
+    hub_inertia=st.floats(1e-2, 1e3),
+    hub_radius=st.floats(0.0, 2.0),
+    length=st.floats(0.5, 10.0),
+    linear_density=st.floats(0.01, 10.0),
+    youngs_modulus=st.floats(1e6, 1e11),
+    area_moment=st.floats(1e-10, 1e-5),
+    tip_mass=st.floats(0.0, 10.0),
+    tip_inertia=st.floats(0.0, 1.0),
+)
+freqs = st.complex_numbers(
+    min_magnitude=1e-2, max_magnitude=1e5, allow_nan=False, allow_infinity=False
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems, freqs)
+def test_property_conjugate_symmetry(system, s):
+    m = ExactModel(system)
+    assert m.hub_angle(np.conj(s)) == np.conj(m.hub_angle(s))
+    a = m.deflection(np.conj(s), system.length)
+    b = np.conj(m.deflection(s, system.length))
+    assert abs(a - b) <= 1e-12 * max(abs(a), 1e-300)
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems)
+def test_property_limits(system):
+    m = ExactModel(system)
+    w0 = 1e-5 * system.frequency_scale
+    assert abs(m.hub_angle(1j * w0) * system.total_inertia * (1j * w0) ** 2 - 1) < 1e-6
+    # At high |s| the beam's share of the hub torque falls off like 1/λ. Off the jω axis the
+    # beam's waves decay along it; on the axis every resonance still shows, however high.
+    errs = []
+    for lam in (1e6, 1e8):
+        s = np.exp(1.2j) * lam**2 * system.frequency_scale
+        errs.append(abs(m.hub_angle(s) * system.hub_inertia * s**2 - 1))
+    assert errs[1] <= 0.02 * errs[0] + 1e-13
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems, freqs)
+def test_property_boundary_conditions(system, s):
+    m = ExactModel(system)
+    L, r = system.length, system.hub_radius
+    th = m.hub_angle(s)
+    if not np.isfinite(th) or abs(th) == 0:
+        return
+    # root: ȳ(0) = ȳ'(0) = 0 (w(0) = rθ, w'(0) = θ)
+    assert m.deflection(s, 0.0) == 0 or abs(m.deflection(s, 0.0)) < 1e-12 * abs(th) * (r + L)
+    assert abs(m.slope(s, 0.0)) < 1e-12 * abs(th)
+    # tip: EI w'''(L) = m s² w(L) and EI w''(L) = −I_tip s² w'(L)
+    wL = m.deflection(s, L) + (r + L) * th
+    w1 = m.slope(s, L) + th
+    shear, moment = m.shear_force(s, L), m.bending_moment(s, L)
+    # Scale: the root's shear and moment, which carry the whole load, and the size of each
+    # term (w(L) = ȳ(L) + (r+L)θ is rebuilt here from two parts that can nearly cancel).
+    root = abs(m.shear_force(s, 0.0)) * L + abs(m.bending_moment(s, 0.0))
+    yL, y1 = m.deflection(s, L), m.slope(s, L)
+    tm = system.tip_mass * abs(s) ** 2 * (abs(yL) + (r + L) * abs(th)) * L
+    ti = system.tip_inertia * abs(s) ** 2 * (abs(y1) + abs(th))
+    assert abs(shear - system.tip_mass * s**2 * wL) * L <= 1e-9 * (root + tm + abs(shear) * L)
+    assert abs(moment + system.tip_inertia * s**2 * w1) <= 1e-9 * (root + ti + abs(moment))
+    # hub: I_hub s² θ + r EI w'''(0) − EI w''(0) = 1
+    hub = system.hub_inertia * s**2 * th + r * m.shear_force(s, 0.0) - m.bending_moment(s, 0.0)
+    assert abs(hub - 1) < 1e-8
