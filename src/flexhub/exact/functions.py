@@ -46,14 +46,14 @@ _HCOEF = _COEF[:, 1:]
 SMALL_LAMBDA = 1.5
 
 
-def _horner(coef: NDArray[np.float64], t: Array) -> Array:
+def _horner(coef: NDArray[np.float64], t: NDArray[Any]) -> NDArray[Any]:
     out = np.full_like(t, coef[-1])
     for c in coef[-2::-1]:
         out = out * t + c
     return out
 
 
-def krylov(mu: Array) -> tuple[Array, Array, Array, Array]:
+def krylov(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
     """``f_0 … f_3`` at ``μ`` (power series; accurate for |μ| ≲ 10)."""
     return (
         _horner(_COEF[0], mu),
@@ -63,7 +63,7 @@ def krylov(mu: Array) -> tuple[Array, Array, Array, Array]:
     )
 
 
-def krylov_h(mu: Array) -> tuple[Array, Array]:
+def krylov_h(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
     """``h_0 = (f_0 − 1)/μ`` and ``h_1 = (f_1 − 1)/μ``, without cancellation."""
     return _horner(_HCOEF[0], mu), _horner(_HCOEF[1], mu)
 
@@ -120,16 +120,63 @@ def _coefficients(
     return dc, df
 
 
+def small_tip(mu: Any, dims: tuple[float, float, float, float]) -> tuple[Any, Any, Any, Any]:
+    """The Krylov 2×2 tip system with θ = 1, for small |μ| (the paper's exp[Qx] route).
+
+    Unknowns are C = w''(0)·L and D = w'''(0)·L² (normalised); the rows are the tip shear and
+    moment conditions multiplied by λ³ and λ². Returns det, N_C/μ, N_D/μ and Den/μ with
+    Den = −Ĥμ·det + r̂·N_D − N_C, so that Δ_c = −2 det, Δ_f = −2 μ Den′ and
+    θ̄/ū = (L/EI) det / (μ Den′): the factor μ of the rigid-body mode is taken out exactly.
+    """
+    r, m, j, h = dims
+    f0, f1, f2, f3 = krylov(mu)
+    m11 = mu * (f3 + m * f2)
+    m12 = f0 + m * mu * f3
+    m21 = f0 - j * mu * f1
+    m22 = f1 - j * mu * f2
+    rhs1 = -((r * f1 + f2) + m * (r * f0 + f1))
+    rhs2 = -((r * f2 + f3) - j * (r * mu * f3 + f0))
+    det = m11 * m22 - m12 * m21
+    nc = rhs1 * m22 - m12 * rhs2
+    nd = m11 * rhs2 - rhs1 * m21
+    den = -h * det + r * nd - nc
+    return det, nc, nd, den
+
+
 def characteristic_real(
     lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
 ) -> dict[str, NDArray[np.float64]]:
-    """Scaled characteristic functions on the real λ axis (s = jω), all multiplied by 2e^{−λ}.
+    """Characteristic functions on the real λ axis (s = jω), each times a positive factor.
 
     Returns ``Dc`` (clamped hub), ``Df`` (free hub), ``Dcc`` (clamped–clamped beam,
     1 − cosh λ cos λ) and ``P1`` (the first pivot of the tip dynamic-stiffness matrix), which the
-    Wittrick–Williams count needs. The common positive factor does not change any sign.
+    Wittrick–Williams count needs. For λ > 1.5 the factor is 2e^{−λ} (scaled product forms);
+    below, the series forms are used with the factors λ, μ of the small-λ behaviour taken out,
+    because there the product forms cancel and their signs would be noise.
     """
-    lam = np.asarray(lam, dtype=float)
+    shape = np.shape(lam)
+    lam = np.atleast_1d(np.asarray(lam, dtype=float))
+    small = lam <= SMALL_LAMBDA
+    out = _characteristic_large(np.where(small, 2.0 * SMALL_LAMBDA, lam), rhat, mhat, jhat, hhat)
+    if small.any():
+        mu = lam[small] ** 4
+        det, _, _, den = small_tip(mu, (rhat, mhat, jhat, hhat))
+        f0, f1, f2, f3 = krylov(mu)
+        dcc = f2 * f2 - f1 * f3  # (1 − cosh cos) / (2μ)
+        series = {
+            "Dc": -2.0 * det,
+            "Df": -2.0 * den,  # Δ_f / μ
+            "Dcc": dcc,
+            "P1": f0 * f1 - mu * f2 * f3 - mhat * mu * dcc,  # P1 / (2λ)
+        }
+        for key, val in series.items():
+            out[key][small] = val
+    return {key: val.reshape(shape) for key, val in out.items()}
+
+
+def _characteristic_large(
+    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
+) -> dict[str, NDArray[np.float64]]:
     e2 = np.exp(-2.0 * lam)
     e1 = 2.0 * np.exp(-lam)
     chs, shs = 1.0 + e2, 1.0 - e2

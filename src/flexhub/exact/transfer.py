@@ -41,6 +41,7 @@ from .functions import (
     characteristic_complex,
     krylov,
     krylov_h,
+    small_tip,
 )
 
 Array = NDArray[np.complex128]
@@ -86,23 +87,7 @@ class ExactModel(Model):
 
     # ------------------------------------------------------------------ small-|λ| pieces
     def _small_tip(self, mu: Array) -> tuple[Array, Array, Array, Array]:
-        """det, N_C/μ, N_D/μ and Den/μ of the Krylov 2×2 tip system (see module docstring).
-
-        θ̄ = (L/EI) det / (μ Den'), and w''(0)L, w'''(0)L² are (N_C', N_D') θ̄ / det.
-        """
-        r, m, j, h = self._dims
-        f0, f1, f2, f3 = krylov(mu)
-        m11 = mu * (f3 + m * f2)
-        m12 = f0 + m * mu * f3
-        m21 = f0 - j * mu * f1
-        m22 = f1 - j * mu * f2
-        rhs1 = -((r * f1 + f2) + m * (r * f0 + f1))
-        rhs2 = -((r * f2 + f3) - j * (r * mu * f3 + f0))
-        det = m11 * m22 - m12 * m21
-        nc = rhs1 * m22 - m12 * rhs2
-        nd = m11 * rhs2 - rhs1 * m21
-        den = -h * det + r * nd - nc
-        return det, nc, nd, den
+        return small_tip(mu, self._dims)
 
     # ------------------------------------------------------------------ hub angle
     def hub_angle(self, s: ArrayLike) -> Array:

@@ -1,0 +1,208 @@
+"""Exact natural frequencies, certified counting, mode shapes and modal models."""
+
+import itertools
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flexhub import ExactModel, HubBeam
+from reference import SYSTEMS, char_clamped_mp, char_free_mp, roots_mp
+
+
+def _scan_roots_mp(system, hub, n, step=0.05):
+    """First n roots found by scanning the mpmath characteristic function for sign changes."""
+    f = char_free_mp if hub == "free" else char_clamped_mp
+    roots, lam, prev = [], mp.mpf(step), None
+    with mp.workdps(60):
+        while len(roots) < n:
+            v = f(system, lam) / mp.cosh(lam)
+            if prev is not None and mp.sign(v) != mp.sign(prev):
+                a, b = lam - step, lam
+                sc = mp.cosh(b) * (1 + b**8)
+                root = mp.findroot(lambda t, sc=sc: f(system, t) / sc, (a, b), solver="anderson")
+                roots.append(float(root))
+            prev, lam = v, lam + step
+    return np.array(roots)
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_first_20_modes_match_independent_mpmath_scan(name, hub):
+    system = SYSTEMS[name]
+    lam = np.sqrt(ExactModel(system).natural_frequencies(20, hub=hub) / system.frequency_scale)
+    ref = _scan_roots_mp(system, hub, 20)
+    np.testing.assert_allclose(lam, ref, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_high_modes_match_mpmath(hub):
+    system = HubBeam.paper()
+    model = ExactModel(system)
+    w = model.natural_frequencies(3000, hub=hub)
+    idx = np.array([100, 1000, 3000]) - 1
+    lam = np.sqrt(w[idx] / system.frequency_scale)
+    ref = roots_mp(system, lam, hub, digits=30)
+    np.testing.assert_allclose(lam, ref, rtol=1e-12, atol=0)
+    # the count certifies the index of each
+    below = model.mode_count(w[idx] * (1 - 1e-9), hub=hub)
+    above = model.mode_count(w[idx] * (1 + 1e-9), hub=hub)
+    np.testing.assert_array_equal(below, idx)
+    np.testing.assert_array_equal(above, idx + 1)
+
+
+def test_cantilever_limit():
+    system = HubBeam.paper().replace(tip_mass=0.0, tip_inertia=0.0)
+    lam = np.sqrt(
+        ExactModel(system).natural_frequencies(50, hub="clamped") / system.frequency_scale
+    )
+    assert lam[0] == pytest.approx(1.8751040687119611, rel=1e-14)
+    # independent: roots of 1 + cos λ cosh λ, from the asymptote (k - 1/2)π
+    with mp.workdps(80):
+        ref = [
+            float(
+                mp.findroot(lambda t: (1 + mp.cos(t) * mp.cosh(t)) / mp.cosh(t), (k - 0.5) * mp.pi)
+            )
+            for k in range(1, 51)
+        ]
+    np.testing.assert_allclose(lam, ref, rtol=1e-13)
+
+
+def test_interlacing_and_stiff_hub_limit():
+    for system in SYSTEMS.values():
+        m = ExactModel(system)
+        wf, wc = m.natural_frequencies(30), m.natural_frequencies(31, hub="clamped")
+        assert np.all(wc[:-1] < wf) and np.all(wf < wc[1:])
+    base = HubBeam.paper()
+    wc = ExactModel(base).natural_frequencies(10, hub="clamped")
+    gaps = []
+    for ih in (1e1, 1e3, 1e5, 1e7):
+        wf = ExactModel(base.replace(hub_inertia=ih)).natural_frequencies(10)
+        gaps.append(np.max((wf - wc) / wc))
+    assert all(g > 0 for g in gaps)
+    assert all(b < a / 50 for a, b in itertools.pairwise(gaps))
+    assert gaps[-1] < 1e-6
+
+
+def test_count_matches_the_sorted_frequencies():
+    m = ExactModel()
+    w = m.natural_frequencies(200)
+    grid = np.linspace(0.0, w[-1] * 0.999, 5000)
+    np.testing.assert_array_equal(m.mode_count(grid), np.searchsorted(w, grid))
+    assert m.mode_count(0.0) == 0
+
+
+def _gl(n=400):
+    x, wq = np.polynomial.legendre.leggauss(n)
+    return x, wq
+
+
+@pytest.mark.parametrize("name", ["paper", "heavy_tip", "zero_radius", "si_steel"])
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_mode_shapes_orthonormal_and_boundary_conditions(name, hub):
+    system = SYSTEMS[name]
+    L, r = system.length, system.hub_radius
+    xg, wg = _gl()
+    x = np.concatenate([0.5 * L * (xg + 1), [0.0, L]])
+    wq = 0.5 * L * wg
+    ms = ExactModel(system).mode_shapes(12, x, hub=hub)
+    th = ms.hub_angle
+    w = ms.deflection + (r + x)[None, :] * th[:, None]
+    w1 = ms.slope + th[:, None]
+    wi, w0, wl = w[:, :-2], w[:, -2], w[:, -1]
+    mass = (
+        system.hub_inertia * np.outer(th, th)
+        + system.linear_density * (wi * wq) @ wi.T
+        + system.tip_mass * np.outer(wl, wl)
+        + system.tip_inertia * np.outer(w1[:, -1], w1[:, -1])
+    )
+    np.testing.assert_allclose(mass, np.eye(12), atol=1e-10)
+    kappa = ms.curvature[:, :-2]
+    stiff = system.bending_stiffness * (kappa * wq) @ kappa.T
+    np.testing.assert_allclose(stiff, np.diag(ms.omega**2), atol=1e-9 * ms.omega[-1] ** 2)
+    # root: ȳ(0) = ȳ'(0) = 0; tip: EI w''(L) = I_tip ω² w'(L)
+    np.testing.assert_allclose(ms.deflection[:, -2], 0, atol=1e-12)
+    np.testing.assert_allclose(ms.slope[:, -2], 0, atol=1e-12)
+    ei = system.bending_stiffness
+    lhs = ei * ms.curvature[:, -1]
+    rhs = system.tip_inertia * ms.omega**2 * w1[:, -1]
+    np.testing.assert_allclose(lhs, rhs, atol=1e-9 * np.abs(ei * ms.curvature).max())
+    if hub == "clamped":
+        assert np.all(th == 0)
+    del w0
+
+
+def test_modal_expansion_converges_to_closed_form():
+    m = ExactModel()
+    s = np.array([7j, 30j, 2 + 100j])
+    exact_h, exact_d = m.hub_angle(s), m.deflection(s, 4.0)
+    sizes = np.array([4, 8, 16])
+    errs = {False: [], True: []}
+    for n in sizes:
+        for sc in (False, True):
+            mm = m.modal_model(int(n), static_correction=sc)
+            eh = np.max(np.abs(mm.hub_angle(s) - exact_h) / np.abs(exact_h))
+            ed = np.max(np.abs(mm.deflection(s, 4.0) - exact_d) / np.abs(exact_d))
+            errs[sc].append(max(eh, ed))
+    for sc, rate in ((False, -4.0), (True, -7.0)):
+        e = np.array(errs[sc])
+        assert np.all(np.diff(e) < 0)
+        slope = np.polyfit(np.log(sizes), np.log(e), 1)[0]
+        assert slope < rate, (sc, slope)
+    assert errs[True][-1] < 1e-11
+
+
+def test_reduced_state_space_and_python_control():
+    control = pytest.importorskip("control")
+    m = ExactModel()
+    ss = m.state_space(outputs=("hub", "tip", "moment@0"), n_modes=6, damping=0.01)
+    mm = m.modal_model(6, damping=0.01)
+    s = np.array([3j, 50j])
+    h = ss(s)
+    np.testing.assert_allclose(h[:, 0, 0], mm.hub_angle(s), rtol=1e-10)
+    np.testing.assert_allclose(h[:, 1, 0], mm.deflection(s, 4.0), rtol=1e-10)
+    np.testing.assert_allclose(h[:, 2, 0], mm.bending_moment(s, 0.0), rtol=1e-10)
+    sys = ss.to_control()
+    assert isinstance(sys, control.StateSpace)
+    assert sys.ninputs == 1 and sys.noutputs == 3 and sys.nstates == 14
+    assert sys.output_labels[0].startswith("hub angle")
+    np.testing.assert_allclose(sys(50j)[0, 0], mm.hub_angle(50j), rtol=1e-10)
+    # damped poles are the exact natural frequencies
+    poles = np.sort(np.abs(sys.poles()))[2:][::2]
+    np.testing.assert_allclose(poles, m.natural_frequencies(6), rtol=1e-12)
+
+
+def test_bad_arguments():
+    m = ExactModel()
+    with pytest.raises(ValueError, match="n = 0"):
+        m.natural_frequencies(0)
+    with pytest.raises(ValueError, match="hub must be 'free' or 'clamped'"):
+        m.natural_frequencies(3, hub="pinned")
+    with pytest.raises(ValueError, match="damping"):
+        m.state_space(damping=-0.1)
+
+
+systems = st.builds(
+    HubBeam,
+    hub_inertia=st.floats(1e-3, 1e4),
+    hub_radius=st.floats(0.0, 3.0),
+    length=st.floats(0.3, 20.0),
+    linear_density=st.floats(0.01, 10.0),
+    youngs_modulus=st.floats(1e6, 1e11),
+    area_moment=st.floats(1e-10, 1e-5),
+    tip_mass=st.floats(0.0, 50.0),
+    tip_inertia=st.floats(0.0, 5.0),
+)
+
+
+@settings(max_examples=50, deadline=None)
+@given(systems, st.sampled_from(["free", "clamped"]))
+def test_property_count_certifies_every_root(system, hub):
+    m = ExactModel(system)
+    w = m.natural_frequencies(40, hub=hub)
+    assert np.all(np.diff(w) > 0)
+    n = np.arange(40)
+    np.testing.assert_array_equal(m.mode_count(w * (1 - 1e-10), hub=hub), n)
+    np.testing.assert_array_equal(m.mode_count(w * (1 + 1e-10), hub=hub), n + 1)
