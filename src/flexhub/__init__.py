@@ -5,9 +5,12 @@ rotary inertia (Elgohary & Turner). Every model answers the same questions under
 ``hub_angle(s)``, ``deflection(s, x)``, ``natural_frequencies(n, hub)``, ``state_space(...)``.
 """
 
+from .analysis.convergence import ConvergenceResult, convergence
 from .analysis.frequency_response import FrequencyResponse
 from .analysis.modal import ModalModel
 from .analysis.statespace import StateSpaceModel
+from .approx.assumed_modes import AssumedModesModel
+from .approx.finite_elements import FiniteElementModel
 from .exact.transfer import ExactModel
 from .model import Model, ModeShapes, Output
 from .system import HubBeam
@@ -15,7 +18,10 @@ from .system import HubBeam
 __version__ = "0.1.0"
 
 __all__ = [
+    "AssumedModesModel",
+    "ConvergenceResult",
     "ExactModel",
+    "FiniteElementModel",
     "FrequencyResponse",
     "HubBeam",
     "ModalModel",
@@ -24,4 +30,5 @@ __all__ = [
     "Output",
     "StateSpaceModel",
     "__version__",
+    "convergence",
 ]

@@ -1,0 +1,147 @@
+"""The seed's assumed-modes model (Section IV.B, Eqs. 34–38, with the errata's corrections).
+
+Admissible functions (Eq. 35, typo fixed):
+
+    φᵢ(x) = 1 − cos(iπx/L) + ½ (−1)^{i+1} (iπx/L)²,     φ(0) = φ'(0) = 0, φ''(L) = 0.
+
+Generalised coordinates are the hub angle θ and the amplitudes qᵢ of the deflection ȳ relative to
+the rotating frame. Mass and stiffness (Eqs. 37–38 completed from Eq. 3):
+
+    M = [[J, M_θqᵀ], [M_θq, M_qq]],  K = diag(0, K_qq)
+    [M_θq]ᵢ  = ρ∫(r+x)φᵢ + m(r+L)φᵢ(L) + I_tip φᵢ'(L)
+    [M_qq]ᵢⱼ = ρ∫φᵢφⱼ + m φᵢ(L)φⱼ(L) + I_tip φᵢ'(L)φⱼ'(L)
+    [K_qq]ᵢⱼ = EI∫φᵢ''φⱼ''
+
+The integrals use Gauss–Legendre quadrature with ``4N + 40`` points, which resolves the highest
+product cos(2Nπx/L) to machine precision; no adaptive quadrature per entry.
+"""
+
+from __future__ import annotations
+
+import warnings
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..system import HubBeam
+from .discrete import DiscreteModel
+
+FArray = NDArray[np.float64]
+
+#: Scaled condition number of M above which the eigenvalues lose more than 6 digits.
+CONDITION_WARNING = 1e10
+
+
+class IllConditionedWarning(UserWarning):
+    """The assumed-modes basis is so ill-conditioned that frequencies lose accuracy."""
+
+
+class AssumedModesModel(DiscreteModel):
+    """Assumed-modes (Rayleigh–Ritz) model with the seed's admissible functions.
+
+    Parameters
+    ----------
+    system
+        The physical system.
+    n_modes
+        Number N of admissible functions (1 ≤ N ≤ 400).
+    """
+
+    def __init__(self, system: HubBeam | None = None, n_modes: int = 20) -> None:
+        if isinstance(n_modes, bool) or not isinstance(n_modes, int | np.integer):
+            raise ValueError(f"n_modes must be an integer in [1, 400], got {n_modes!r}")
+        if not 1 <= n_modes <= 400:
+            raise ValueError(f"n_modes = {n_modes} is out of range: it must lie in [1, 400]")
+        self.system = HubBeam.paper() if system is None else system
+        self.n_modes = int(n_modes)
+        self._assemble()
+        cond = self.condition_number
+        if cond > CONDITION_WARNING:
+            warnings.warn(
+                f"assumed modes with N = {self.n_modes}: the mass matrix's scaled condition "
+                f"number is {cond:.1e}, so frequencies may carry relative errors near "
+                f"{cond * 1e-16:.0e}",
+                IllConditionedWarning,
+                stacklevel=2,
+            )
+
+    @property
+    def name(self) -> str:
+        return f"assumed modes (N={self.n_modes})"
+
+    def __repr__(self) -> str:
+        return f"AssumedModesModel(n_modes={self.n_modes})"
+
+    def basis(self, x: FArray, order: int = 0) -> FArray:
+        """φᵢ^{(order)}(x) for i = 1..N; shape (len(x), N)."""
+        L = self.system.length
+        i = np.arange(1, self.n_modes + 1)
+        a = i * np.pi / L
+        sgn = np.where(i % 2 == 1, 1.0, -1.0)  # (−1)^{i+1}
+        ax = np.outer(x, a)
+        if order == 0:
+            return 1.0 - np.cos(ax) + 0.5 * sgn * ax**2
+        if order == 1:
+            return a * np.sin(ax) + sgn * a * ax
+        if order == 2:
+            return a**2 * np.cos(ax) + sgn * a**2
+        raise ValueError("order must be 0, 1 or 2")
+
+    def _assemble(self) -> None:
+        p = self.system
+        L, r = p.length, p.hub_radius
+        xg, wg = np.polynomial.legendre.leggauss(4 * self.n_modes + 40)
+        x = 0.5 * L * (xg + 1.0)
+        w = 0.5 * L * wg
+        phi = self.basis(x, 0)
+        d2 = self.basis(x, 2)
+        end = np.array([L])
+        phiL = self.basis(end, 0)[0]
+        dphiL = self.basis(end, 1)[0]
+        mqq = (
+            p.linear_density * (phi * w[:, None]).T @ phi
+            + p.tip_mass * np.outer(phiL, phiL)
+            + p.tip_inertia * np.outer(dphiL, dphiL)
+        )
+        mtq = (
+            p.linear_density * ((r + x) * w) @ phi
+            + p.tip_mass * (r + L) * phiL
+            + p.tip_inertia * dphiL
+        )
+        g = np.sqrt(p.bending_stiffness * w)[:, None] * d2
+        kqq = g.T @ g
+        self._G = np.hstack([np.zeros((x.size, 1)), g])
+        n = self.n_modes + 1
+        M = np.empty((n, n))
+        M[0, 0] = p.total_inertia
+        M[0, 1:] = M[1:, 0] = mtq
+        M[1:, 1:] = mqq
+        K = np.zeros((n, n))
+        K[1:, 1:] = kqq
+        self._M, self._K = M, K
+
+    @property
+    def mass_matrix(self) -> FArray:
+        return self._M
+
+    @property
+    def stiffness_matrix(self) -> FArray:
+        return self._K
+
+    def strain_matrix(self) -> FArray:
+        return self._G
+
+    @cached_property
+    def condition_number(self) -> float:
+        """2-norm condition number of M after symmetric diagonal (Jacobi) scaling."""
+        d = 1.0 / np.sqrt(np.diag(self._M))
+        return float(np.linalg.cond(self._M * np.outer(d, d)))
+
+    def output_matrix(self, kind: str, x: FArray) -> FArray:
+        x = np.asarray(x, dtype=float).reshape(-1)
+        order = {"deflection": 0, "slope": 1, "bending_moment": 2}[kind]
+        rows = self.basis(x, order)
+        if kind == "bending_moment":
+            rows = rows * self.system.bending_stiffness
+        return np.hstack([np.zeros((x.size, 1)), rows])

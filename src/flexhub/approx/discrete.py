@@ -1,0 +1,222 @@
+"""Shared machinery of the discretised models: M q̈ + K q = B u, with DOF 0 the hub angle.
+
+Transfer functions, mode shapes and state space come from the model's own eigenvectors
+(modal superposition of *all* its modes), which equals the linear solve of (K + s²M) q = B at
+every s but costs O(ndof) per point instead of O(ndof³). For very large models (more than
+``DENSE_LIMIT`` DOFs) the transfer functions use a sparse LU solve per point and the
+frequencies a shift-invert Lanczos solve of the lowest modes, whose accuracy is limited to
+about eps·(ω_max/ω₁)² (≈ eps·E⁴ for beam elements) by the conditioning of K.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from functools import cached_property
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike, NDArray
+
+from ..analysis.modal import ModalModel
+from ..analysis.statespace import StateSpaceModel
+from ..model import Hub, Model, ModeShapes, Output, check_hub, check_x
+
+DENSE_LIMIT = 1300
+FArray = NDArray[np.float64]
+
+
+class DiscreteModel(Model):
+    """Base of :class:`AssumedModesModel` and :class:`FiniteElementModel`."""
+
+    @property
+    @abstractmethod
+    def mass_matrix(self) -> FArray | sp.csr_matrix:
+        """Mass matrix, hub angle first."""
+
+    @property
+    @abstractmethod
+    def stiffness_matrix(self) -> FArray | sp.csr_matrix:
+        """Stiffness matrix, hub angle first."""
+
+    @abstractmethod
+    def output_matrix(self, kind: str, x: FArray) -> FArray:
+        """Rows mapping the DOFs to ȳ, ȳ' or EI w'' at positions x; shape (len(x), ndof)."""
+
+    @property
+    def ndof(self) -> int:
+        return int(self.mass_matrix.shape[0])
+
+    def _dense(self) -> tuple[FArray, FArray]:
+        M, K = self.mass_matrix, self.stiffness_matrix
+        if sp.issparse(M):
+            return M.toarray(), K.toarray()  # type: ignore[union-attr]
+        return np.asarray(M), np.asarray(K)
+
+    @abstractmethod
+    def strain_matrix(self) -> FArray:
+        """G with K = GᵀG: rows are √(EI w_q) w''(x_q) at quadrature points (dense)."""
+
+    @property
+    def _shift(self) -> float:
+        """σ = ω_ref², the scale of the lowest eigenvalues (shift for sparse solves)."""
+        return self.system.frequency_scale**2
+
+    def _modes(self, hub: Hub) -> tuple[FArray, FArray]:
+        """All eigenpairs (ω², mass-normalised modes), ascending; hub DOF kept, 0 if clamped.
+
+        Square-root form: with K = GᵀG and the Cholesky factor M = RᵀR (after Jacobi
+        scaling), the frequencies are the singular values of G R⁻¹. An SVD has absolute
+        error eps·σ_max, so the lowest ω keeps a relative accuracy near eps·ω_max/ω₁. The
+        textbook eigh(K, M) works with ω² and loses eps·(ω_max/ω₁)², which for beam elements
+        grows like eps·E⁴ and ruins mode 1 beyond a few hundred elements.
+        """
+        M, _ = self._dense()
+        G = self.strain_matrix()
+        keep = slice(0, None) if hub == "free" else slice(1, None)
+        M, G = M[keep, keep], G[:, keep]
+        d = 1.0 / np.sqrt(np.diag(M))
+        R = sla.cholesky(M * np.outer(d, d))
+        A = sla.solve_triangular(R, (G * d).T, trans="T").T  # G D R⁻¹
+        _, s, vt = sla.svd(A, full_matrices=True)
+        n = M.shape[0]
+        sv = np.zeros(n)
+        sv[: s.size] = s
+        order = np.argsort(sv)
+        vecs = d[:, None] * sla.solve_triangular(R, vt.T[:, order])
+        if hub == "clamped":
+            vecs = np.vstack([np.zeros((1, n)), vecs])
+        return sv[order] ** 2, vecs
+
+    @cached_property
+    def _eig(self) -> tuple[FArray, FArray]:
+        """All eigenpairs of the free-hub model (mass-normalised), rigid mode first."""
+        return self._modes("free")
+
+    def natural_frequencies(self, n: int | None = None, hub: Hub = "free") -> FArray:
+        hub = check_hub(hub)
+        ndof = self.ndof
+        avail = ndof - 1  # free: less the rigid mode; clamped: less the hub DOF
+        if n is None:
+            n = avail
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= avail:
+            raise ValueError(f"n = {n!r} is out of range: this model has {avail} flexible modes")
+        if ndof > DENSE_LIMIT:
+            return self._sparse_frequencies(int(n), hub)
+        if hub == "free":
+            vals = self._eig[0][1 : n + 1]
+        else:
+            vals = self._modes("clamped")[0][:n]
+        return np.sqrt(np.maximum(vals, 0.0))
+
+    def _sparse_frequencies(self, n: int, hub: Hub) -> FArray:
+        M = sp.csc_matrix(self.mass_matrix)
+        K = sp.csc_matrix(self.stiffness_matrix)
+        if hub == "clamped":
+            M, K = M[1:, 1:], K[1:, 1:]
+        k = n + 1 if hub == "free" else n
+        # shift below zero so that K − σM is positive definite (the rigid mode is at 0)
+        sigma = -self._shift
+        vals = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", return_eigenvectors=False)
+        vals = np.sort(vals)
+        if hub == "free":
+            vals = vals[1:]
+        return np.sqrt(np.maximum(vals, 0.0))
+
+    # ------------------------------------------------------------------ modal form
+    @cached_property
+    def modal(self) -> ModalModel:
+        """This model's own modal form (all its modes), which answers the transfer functions."""
+        if self.ndof > DENSE_LIMIT:
+            raise ValueError(
+                f"the modal form needs a dense eigen-solution; this model has {self.ndof} DOFs "
+                f"(at most {DENSE_LIMIT}): use a smaller model"
+            )
+        vals, vecs = self._eig
+        # mode 0 is the rigid-body mode (K φ = 0); its hub component fixes J = 1/φ_θ²
+        rigid = vecs[:, 0]
+        flex = vecs[:, 1:]
+        flex = flex * np.where(flex[0] < 0, -1.0, 1.0)
+        omega = np.sqrt(np.maximum(vals[1:], 0.0))
+
+        def values(kind: str, x: FArray) -> FArray:
+            return (self.output_matrix(kind, x) @ flex).T
+
+        return ModalModel(self.system, omega, flex[0], values, 1.0 / rigid[0] ** 2, name=self.name)
+
+    def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
+        if self.ndof > DENSE_LIMIT:
+            return self._solve(s, None, "hub_angle")
+        return self.modal.hub_angle(s)
+
+    def deflection(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        return self._field("deflection", s, x)
+
+    def slope(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        return self._field("slope", s, x)
+
+    def bending_moment(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        return self._field("bending_moment", s, x)
+
+    def _field(self, kind: str, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        if self.ndof > DENSE_LIMIT:
+            return self._solve(s, x, kind)
+        return self.modal._field(kind, s, x)
+
+    def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
+        """Direct sparse solve of (K + s²M) q = e_θ per point."""
+        sa = np.asarray(s, dtype=complex)
+        if x is None:
+            shape = sa.shape
+            rows = np.zeros((1, self.ndof))
+            rows[0, 0] = 1.0
+            xb = np.zeros(shape)
+        else:
+            xa = check_x(self.system, x)
+            shape = np.broadcast_shapes(sa.shape, xa.shape)
+            xb = np.broadcast_to(xa, shape)
+        sb = np.broadcast_to(sa, shape).reshape(-1)
+        xf = xb.reshape(-1)
+        M = sp.csc_matrix(self.mass_matrix, dtype=complex)
+        K = sp.csc_matrix(self.stiffness_matrix, dtype=complex)
+        b = np.zeros(self.ndof, dtype=complex)
+        b[0] = 1.0
+        out = np.empty(sb.size, dtype=complex)
+        for i, si in enumerate(sb):
+            if si == 0:
+                out[i] = complex(np.inf, 0.0) if kind == "hub_angle" else np.nan
+                continue
+            q = spla.spsolve(K + si**2 * M, b)
+            row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
+            out[i] = row @ q
+        return out.reshape(shape)
+
+    def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
+        hub = check_hub(hub)
+        xa = check_x(self.system, x).reshape(-1)
+        if hub == "free":
+            vals, vecs = self._eig
+            vals, vecs = vals[1 : n + 1], vecs[:, 1 : n + 1]
+            sign = np.where(vecs[0] < 0, -1.0, 1.0)
+        else:
+            vals, vecs = self._modes("clamped")
+            vals, vecs = vals[:n], vecs[:, :n]
+            tip = self.output_matrix("deflection", np.array([self.system.length])) @ vecs
+            sign = np.where(tip[0] < 0, -1.0, 1.0)
+        vecs = vecs * sign
+        ei = self.system.bending_stiffness
+        return ModeShapes(
+            np.sqrt(np.maximum(vals, 0.0)),
+            xa,
+            vecs[0],
+            (self.output_matrix("deflection", xa) @ vecs).T,
+            (self.output_matrix("slope", xa) @ vecs).T,
+            (self.output_matrix("bending_moment", xa) @ vecs).T / ei,
+        )
+
+    def state_space(
+        self, outputs: tuple[str | Output, ...] = ("hub",), damping: float = 0.0
+    ) -> StateSpaceModel:
+        """Modal state space of all the model's modes, with modal damping ζ."""
+        return self.modal.state_space(outputs, damping)

@@ -1,0 +1,196 @@
+"""Hermite-cubic Euler–Bernoulli finite elements with consistent mass.
+
+DOFs: the hub angle θ, then (ȳ, ȳ') at nodes 1…E, with ȳ = w − (r + x)θ the deflection
+relative to the rotating frame. The root node is tied to the hub: w(0) = rθ and w'(0) = θ,
+that is ȳ(0) = ȳ'(0) = 0, so node 0 carries no DOF. Because (r + x)θ lies in the Hermite-cubic
+space, this is the same finite-element space as nodal absolute deflections with the root
+constraint — the same Rayleigh–Ritz model — but with the rigid rotation taken out of the
+nodal values: the stiffness never sees it, so K applied to a rigid rotation is exactly zero
+instead of a cancellation of eps·EI/h³ that would spoil the low modes of fine meshes.
+
+The hub inertia, beam and tip (mass m at x = L, rotary inertia I_tip) enter the mass matrix
+through the kinetic energy of Eq. 3. θ first keeps K and M banded; they are assembled sparse.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from ..system import HubBeam
+from .discrete import DiscreteModel
+
+FArray = NDArray[np.float64]
+
+
+def _element(h: float, ei: float, rho: float) -> tuple[FArray, FArray]:
+    k = (
+        ei
+        / h**3
+        * np.array(
+            [
+                [12, 6 * h, -12, 6 * h],
+                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                [-12, -6 * h, 12, -6 * h],
+                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+            ]
+        )
+    )
+    m = (
+        rho
+        * h
+        / 420.0
+        * np.array(
+            [
+                [156, 22 * h, 54, -13 * h],
+                [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                [54, 13 * h, 156, -22 * h],
+                [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+            ]
+        )
+    )
+    return k, m
+
+
+class FiniteElementModel(DiscreteModel):
+    """Finite-element model with ``n_elements`` equal Hermite-cubic beam elements."""
+
+    def __init__(self, system: HubBeam | None = None, n_elements: int = 20) -> None:
+        if isinstance(n_elements, bool) or not isinstance(n_elements, int | np.integer):
+            raise ValueError(f"n_elements must be an integer >= 1, got {n_elements!r}")
+        if not 1 <= n_elements <= 10**6:
+            raise ValueError(
+                f"n_elements = {n_elements} is out of range: it must lie in [1, 1000000]"
+            )
+        self.system = HubBeam.paper() if system is None else system
+        self.n_elements = int(n_elements)
+        self._assemble()
+
+    @property
+    def name(self) -> str:
+        return f"finite elements (E={self.n_elements})"
+
+    def __repr__(self) -> str:
+        return f"FiniteElementModel(n_elements={self.n_elements})"
+
+    def _dofs(self, e: int) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """Global DOFs of element e (0-based) for its local (ȳ, ȳ', ȳ, ȳ'), and which exist."""
+        start = 2 * e - 1  # local DOF k of element e is global 1 + 2(e−1) + k
+        dofs = np.arange(start, start + 4)
+        return np.maximum(dofs, 0), dofs >= 1
+
+    def _assemble(self) -> None:
+        p = self.system
+        E = self.n_elements
+        h = p.length / E
+        ke, me = _element(h, p.bending_stiffness, p.linear_density)
+        # ∫ρ (r + x) N dx over an element starting at x_e: ρh [(r + x_e) ∫N dξ + h ∫ξN dξ]
+        int_n = np.array([0.5, h / 12, 0.5, -h / 12])
+        int_xn = np.array([3 / 20, h / 30, 7 / 20, -h / 20])
+        n = 2 * E + 1
+        rows: list[NDArray[np.int64]] = []
+        cols: list[NDArray[np.int64]] = []
+        kv: list[FArray] = []
+        mv: list[FArray] = []
+        coupling = np.zeros(n)
+        for e in range(E):
+            dofs, live = self._dofs(e)
+            d = dofs[live]
+            rr, cc = np.meshgrid(d, d, indexing="ij")
+            rows.append(rr.ravel())
+            cols.append(cc.ravel())
+            kv.append(ke[np.ix_(live, live)].ravel())
+            mv.append(me[np.ix_(live, live)].ravel())
+            xe = e * h
+            ce = p.linear_density * h * ((p.hub_radius + xe) * int_n + h * int_xn)
+            coupling[d] += ce[live]
+        # tip body on the last node: T_tip = ½m(ȳ̇(L) + (r+L)θ̇)² + ½I_tip(ȳ̇'(L) + θ̇)²
+        coupling[n - 2] += p.tip_mass * (p.hub_radius + p.length)
+        coupling[n - 1] += p.tip_inertia
+        rows += [
+            np.array([n - 2, n - 1]),
+            np.zeros(n - 1, dtype=np.int64),
+            np.arange(1, n),
+            np.array([0]),
+        ]
+        cols += [
+            np.array([n - 2, n - 1]),
+            np.arange(1, n),
+            np.zeros(n - 1, dtype=np.int64),
+            np.array([0]),
+        ]
+        mv += [
+            np.array([p.tip_mass, p.tip_inertia]),
+            coupling[1:],
+            coupling[1:],
+            np.array([p.total_inertia]),
+        ]
+        r_k, c_k = np.concatenate(rows[:E]), np.concatenate(cols[:E])
+        self._K = sp.csr_matrix((np.concatenate(kv), (r_k, c_k)), shape=(n, n))
+        self._M = sp.csr_matrix(
+            (np.concatenate(mv), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+
+    def strain_matrix(self) -> FArray:
+        """√(EI h/2) ȳ''(ξ_g) at the two Gauss points of each element (exact for cubics)."""
+        p = self.system
+        E = self.n_elements
+        h = p.length / E
+        G = np.zeros((2 * E, 2 * E + 1))
+        for k, xi in enumerate((0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))):
+            b = np.array(
+                [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
+            ) * np.sqrt(p.bending_stiffness * h / 2)
+            for e in range(E):
+                dofs, live = self._dofs(e)
+                G[2 * e + k, dofs[live]] = b[live]
+        return G
+
+    @property
+    def mass_matrix(self) -> sp.csr_matrix:
+        return self._M
+
+    @property
+    def stiffness_matrix(self) -> sp.csr_matrix:
+        return self._K
+
+    def output_matrix(self, kind: str, x: FArray) -> FArray:
+        p = self.system
+        x = np.asarray(x, dtype=float).reshape(-1)
+        E = self.n_elements
+        h = p.length / E
+        e = np.minimum((x / h).astype(int), E - 1)
+        xi = x / h - e
+        if kind == "deflection":
+            N = np.stack(
+                [
+                    1 - 3 * xi**2 + 2 * xi**3,
+                    h * (xi - 2 * xi**2 + xi**3),
+                    3 * xi**2 - 2 * xi**3,
+                    h * (-(xi**2) + xi**3),
+                ],
+                axis=1,
+            )
+        elif kind == "slope":
+            N = np.stack(
+                [
+                    (-6 * xi + 6 * xi**2) / h,
+                    1 - 4 * xi + 3 * xi**2,
+                    (6 * xi - 6 * xi**2) / h,
+                    -2 * xi + 3 * xi**2,
+                ],
+                axis=1,
+            )
+        elif kind == "bending_moment":
+            N = p.bending_stiffness * np.stack(
+                [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h],
+                axis=1,
+            )
+        else:
+            raise ValueError(f"unknown output kind {kind!r}")
+        out = np.zeros((x.size, 2 * E + 1))
+        for i in range(x.size):
+            dofs, live = self._dofs(int(e[i]))
+            out[i, dofs[live]] += N[i][live]
+        return out
