@@ -11,6 +11,7 @@ from .analysis.modal import ModalModel
 from .analysis.statespace import StateSpaceModel
 from .approx.assumed_modes import AssumedModesModel
 from .approx.finite_elements import FiniteElementModel
+from .exact.gss import GSS
 from .exact.transfer import ExactModel
 from .model import Model, ModeShapes, Output
 from .system import HubBeam
@@ -18,6 +19,7 @@ from .system import HubBeam
 __version__ = "0.1.0"
 
 __all__ = [
+    "GSS",
     "AssumedModesModel",
     "ConvergenceResult",
     "ExactModel",
