@@ -1,31 +1,343 @@
-"""The ``flexhub`` command line."""
+"""The ``flexhub`` command line.
+
+``flexhub paper`` reproduces the seed's numerical example; ``system``, ``modes``, ``frf`` and
+``compare`` answer questions about any system given as a TOML file (default: Table 1).
+Bad input exits with status 2 and one line on stderr; output files are written atomically.
+"""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+import json
+import os
 import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
-from . import ExactModel, HubBeam, __version__
+from . import __version__
+from .analysis.convergence import convergence, make_model
+from .approx.assumed_modes import IllConditionedWarning
+from .exact.transfer import ExactModel
+from .model import Model, Output
+from .system import HubBeam
 
 
-def _demo(args: argparse.Namespace) -> int:
-    model = ExactModel(HubBeam.paper())
-    print("Exact θ/u of the seed's Table 1 system (slug-ft-s):")
-    for w in (0.5, 5.0, 20.0, 100.0, 1000.0):
-        print(f"  ω = {w:8.2f} rad/s   θ/u = {model.hub_angle(1j * w).real: .6e} rad/(lbf·ft)")
+class UsageError(Exception):
+    """Bad input: reported as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+def _system(args: argparse.Namespace) -> HubBeam:
+    return HubBeam.paper() if args.system is None else HubBeam.from_toml(args.system)
+
+
+def _model(system: HubBeam, method: str, size: int | None) -> Model:
+    if method == "exact":
+        return ExactModel(system)
+    default = {"assumed-modes": 20, "fem": 40}[method]
+    n = default if size is None else size
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IllConditionedWarning)
+        return make_model(system, method, n)
+
+
+def _atomic_write(path: str | Path, text: str | None = None, data: bytes | None = None) -> None:
+    """Write to a temporary file beside ``path``, then rename it into place."""
+    p = Path(path)
+    if p.parent and not p.parent.exists():
+        raise UsageError(f"output folder {str(p.parent)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data if data is not None else (text or "").encode("utf-8"))
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} is out of range: it must be >= 1")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: it must be a number > 0")
+    return v
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        vals = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of integers"
+        ) from None
+    if not vals or min(vals) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: sizes must be integers >= 1")
+    return vals
+
+
+def _float_list(text: str) -> list[float]:
+    try:
+        vals = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of numbers"
+        ) from None
+    if not vals or not all(np.isfinite(v) and v >= 0 for v in vals):
+        raise argparse.ArgumentTypeError(f"{text!r}: frequencies must be numbers >= 0 (rad/s)")
+    return vals
+
+
+# --------------------------------------------------------------------------- commands
+def cmd_paper(args: argparse.Namespace) -> int:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UsageError("flexhub paper needs matplotlib: pip install 'flexhub[plot]'") from None
+    from .report.paper import compute
+    from .report.write import write_report
+
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UsageError(f"--out {str(out_dir)!r} is a file: it must name a folder")
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        if not args.quiet:
+            print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    res = compute(_system(args), progress=say)
+    out = write_report(res, args.out, progress=say)
+    say(f"done: {out / 'report.html'}")
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="flexhub", description=__doc__)
-    parser.add_argument("--version", action="version", version=f"flexhub {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("demo", help="print the paper system's exact θ/u at a few frequencies")
-    args = parser.parse_args(argv)
-    np.set_printoptions(precision=6)
-    return _demo(args)
+def cmd_system(args: argparse.Namespace) -> int:
+    s = _system(args)
+    data: dict[str, Any] = {**s.to_dict(), **s.describe()}
+    if args.json:
+        print(json.dumps(data))
+        return 0
+    print(f"{s.name} ({s.units})")
+    for k, v in data.items():
+        if k not in ("name", "units"):
+            print(f"  {k:<18} {v:.9g}")
+    return 0
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    s = _system(args)
+    model = _model(s, args.method, args.size)
+    w = model.natural_frequencies(args.n, hub=args.hub)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "natural_frequencies": [float(v) for v in w],
+                    "units": "rad/s",
+                    "hub": args.hub,
+                    "method": args.method,
+                    "model": model.name,
+                    "system": s.name,
+                }
+            )
+        )
+        return 0
+    print(f"{model.name}, {args.hub} hub, {s.name}")
+    print(f"{'mode':>5} {'omega (rad/s)':>18} {'f (Hz)':>16}")
+    for k, v in enumerate(w, 1):
+        print(f"{k:>5} {v:18.10g} {v / (2 * np.pi):16.10g}")
+    return 0
+
+
+def cmd_frf(args: argparse.Namespace) -> int:
+    s = _system(args)
+    if args.omega is not None:
+        omega = np.array(args.omega, dtype=float)
+    else:
+        if args.omega_min >= args.omega_max:
+            raise UsageError(
+                f"--omega-min ({args.omega_min:g}) must be below --omega-max ({args.omega_max:g})"
+            )
+        omega = np.geomspace(args.omega_min, args.omega_max, args.num)
+    out = Output.parse(args.output, s)
+    model = _model(s, args.method, args.size)
+    fr = model.frequency_response(omega, out)
+    rows = fr.rows()
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: f"{v:.17g}" for k, v in r.items()})
+    if args.plot:
+        try:
+            from . import plotting
+        except ImportError:
+            raise UsageError("--plot needs matplotlib: pip install 'flexhub[plot]'") from None
+
+        fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [out.units])[0]
+        with tempfile.TemporaryDirectory() as tmp:
+            png = Path(tmp) / "plot.png"
+            plotting.save(fig, str(png))
+            _atomic_write(args.plot, data=png.read_bytes())
+    if args.csv:
+        _atomic_write(args.csv, buf.getvalue())
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "omega": fr.omega.tolist(),
+                    "real": fr.response.real.tolist(),
+                    "imag": fr.response.imag.tolist(),
+                    "output": out.label,
+                    "units": out.units,
+                    "method": args.method,
+                    "model": model.name,
+                }
+            )
+        )
+    elif not args.csv:
+        print(buf.getvalue(), end="")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    s = _system(args)
+    results = [
+        convergence(s, m, args.sizes, args.n, hub=args.hub) for m in ("assumed-modes", "fem")
+    ]
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "exact_rad_s": results[0].exact.tolist(),
+                    "rows": results[0].rows() + results[1].rows(),
+                }
+            )
+        )
+        return 0
+    print("exact (rad/s): " + ", ".join(f"{v:.8g}" for v in results[0].exact))
+    for r in results:
+        print()
+        print(r)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="flexhub", description=__doc__.splitlines()[0] if __doc__ else None)
+    p.add_argument("--version", action="version", version=f"flexhub {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument(
+            "--system",
+            metavar="FILE.toml",
+            default=None,
+            help="system parameters (default: the seed's Table 1)",
+        )
+        sp.add_argument("--json", action="store_true", help="machine-readable output")
+
+    sp = sub.add_parser("paper", help="reproduce the seed's numerical example")
+    sp.add_argument("--out", default="flexhub-paper", help="output folder (./flexhub-paper)")
+    sp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sp.add_argument(
+        "--system",
+        metavar="FILE.toml",
+        default=None,
+        help="run the same study on another system (default: Table 1)",
+    )
+    sp.set_defaults(func=cmd_paper)
+
+    sp = sub.add_parser("system", help="validate and print a system with derived quantities")
+    common(sp)
+    sp.set_defaults(func=cmd_system)
+
+    methods = ("exact", "assumed-modes", "fem")
+    sp = sub.add_parser("modes", help="natural frequencies in rad/s and Hz")
+    common(sp)
+    sp.add_argument("--n", type=_positive_int, default=10, help="number of modes (10)")
+    sp.add_argument("--hub", choices=("free", "clamped"), default="free")
+    sp.add_argument("--method", choices=methods, default="exact")
+    sp.add_argument(
+        "--size",
+        type=_positive_int,
+        default=None,
+        help="assumed modes N (20) or finite elements E (40)",
+    )
+    sp.set_defaults(func=cmd_modes)
+
+    sp = sub.add_parser("frf", help="frequency response on s = jω")
+    common(sp)
+    sp.add_argument("--omega-min", type=_positive_float, default=0.1, help="rad/s (0.1)")
+    sp.add_argument("--omega-max", type=_positive_float, default=1000.0, help="rad/s (1000)")
+    sp.add_argument("--num", type=_positive_int, default=200, help="points, log-spaced (200)")
+    sp.add_argument(
+        "--omega",
+        type=_float_list,
+        default=None,
+        metavar="LIST",
+        help="comma-separated frequencies in rad/s, instead of the range",
+    )
+    sp.add_argument("--output", default="tip", help="hub, tip, x=VALUE, slope@X or moment@X (tip)")
+    sp.add_argument("--method", choices=methods, default="exact")
+    sp.add_argument("--size", type=_positive_int, default=None)
+    sp.add_argument("--csv", metavar="FILE", default=None, help="write the table as CSV")
+    sp.add_argument("--plot", metavar="FILE.png", default=None, help="write a Bode plot")
+    sp.set_defaults(func=cmd_frf)
+
+    sp = sub.add_parser("compare", help="convergence of assumed modes and finite elements")
+    common(sp)
+    sp.add_argument(
+        "--sizes",
+        type=_int_list,
+        default=[5, 10, 20, 40],
+        help="comma-separated model sizes (5,10,20,40)",
+    )
+    sp.add_argument("--n", type=_positive_int, default=6, help="number of modes (6)")
+    sp.add_argument("--hub", choices=("free", "clamped"), default="free")
+    sp.set_defaults(func=cmd_compare)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except (UsageError, ValueError) as exc:
+        msg = " ".join(str(exc).split())
+        print(f"flexhub: error: {msg}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(
+            f"flexhub: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":

@@ -1,0 +1,1 @@
+"""Presentation: the reproduction of the seed paper (data, figures, report pages)."""

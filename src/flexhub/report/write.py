@@ -1,0 +1,368 @@
+"""Write the paper reproduction: figures, CSV/JSON data, report.md and a self-contained HTML.
+
+Everything is first written to a staging folder beside the target and moved into place only
+when all of it succeeded, each file by an atomic rename: a failed run leaves the target as it
+was, with no partial file and no good file overwritten by a broken one.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .paper import SEED_N_MODES, PaperResults, Progress
+
+Block = tuple[Any, ...]
+
+
+def _csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in rows:
+            w.writerow([f"{v:.17g}" if isinstance(v, float) else v for v in row])
+
+
+def _json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=1, default=_default) + "\n", encoding="utf-8")
+
+
+def _default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.floating | np.integer):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
+    return str(v)
+
+
+def write_report(res: PaperResults, out: str | Path, progress: Progress | None = None) -> Path:
+    """Write all outputs of the reproduction into ``out`` (created if needed)."""
+    say = progress or (lambda _msg: None)
+    target = Path(out)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    try:
+        say("writing figures and data")
+        blocks = _write_all(res, stage)
+        say("writing report.md and report.html")
+        (stage / "report.md").write_text(_markdown(blocks), encoding="utf-8")
+        (stage / "report.html").write_text(_html(blocks, stage), encoding="utf-8")
+        target.mkdir(exist_ok=True)
+        for f in sorted(stage.iterdir()):
+            os.replace(f, target / f.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return target
+
+
+def _write_all(res: PaperResults, d: Path) -> list[Block]:
+    from .. import plotting
+
+    sysm = res.system
+    lu = "ft" if "ft" in sysm.units else "length"
+    tu = "lbf·ft" if "lbf" in sysm.units else "torque"
+    blocks: list[Block] = [
+        ("h1", "flexhub: reproduction of Elgohary & Turner's numerical example"),
+        (
+            "p",
+            f"System: {sysm.name} ({sysm.units}). flexhub {__version__}. Every number and "
+            "curve on this page is computed by flexhub; the seed's printed values are quoted "
+            "beside them.",
+        ),
+        (
+            "table",
+            ["parameter", "value"],
+            [
+                [k, _fmt(v)]
+                for k, v in {
+                    **{
+                        f: getattr(sysm, f)
+                        for f in (
+                            "hub_inertia",
+                            "hub_radius",
+                            "length",
+                            "linear_density",
+                            "youngs_modulus",
+                            "area_moment",
+                            "tip_mass",
+                            "tip_inertia",
+                        )
+                    },
+                    **sysm.describe(),
+                }.items()
+            ],
+        ),
+        ("h2", "What the seed claims, and what the verified model shows"),
+    ]
+    for c in res.claims:
+        verdict = "holds" if c.holds else "does not hold"
+        blocks.append(("p", f"**Claim** — “{c.quote}” — **{verdict}.** {c.evidence}"))
+    _json(d / "claims.json", [c.__dict__ for c in res.claims])
+
+    # --- Figs. 2-3 ---------------------------------------------------------------------
+    blocks.append(("h2", "Figs. 2–3: GSS closed form against numerical integration"))
+    real, jw = res.checks["real"], res.checks["jw"]
+    fig = plotting.z3_plot(real, res.seed_z3["real"], "z₃(x) at μ² = 4, θ̄ = 0.1 (Fig. 2)", lu)[0]
+    plotting.save(fig, str(d / "fig2_z3.png"))
+    fig = plotting.z3_plot(
+        jw, res.seed_z3["jw"], f"z₃(x) on s = jω, ω = {res.jw_omega:.3g} rad/s, θ̄ = 0.1", lu
+    )[0]
+    plotting.save(fig, str(d / "fig2_z3_jw.png"))
+    labels = {"real": "μ² = 4 (s = 2)", "jw": f"s = j{res.jw_omega:.3g}"}
+    fig = plotting.error_plot(res.checks, labels, lu)[0]
+    plotting.save(fig, str(d / "fig3_error.png"))
+    fig = plotting.fundamental_plot(res.fundamental, res.jw_omega, lu)[0]
+    plotting.save(fig, str(d / "fig_fundamental_jw.png"))
+    for key, chk in res.checks.items():
+        _csv(
+            d / f"z3_{key}.csv",
+            [
+                "x",
+                "closed_form_real",
+                "closed_form_imag",
+                "rk45_real",
+                "rk45_imag",
+                "printed_form_real",
+                "abs_error",
+            ],
+            zip(
+                chk.x,
+                chk.closed_form.real,
+                chk.closed_form.imag,
+                chk.integrated.real,
+                chk.integrated.imag,
+                np.real(res.seed_z3[key]),
+                chk.error,
+                strict=True,
+            ),
+        )
+    f = res.fundamental
+    _csv(
+        d / "fundamental_jw.csv",
+        ["x", "expm", "corrected", "printed"],
+        zip(f["x"], f["expm"], f["corrected"], f["seed"], strict=True),
+    )
+    err_r = float(np.max(real.error) / np.max(np.abs(real.closed_form)))
+    err_j = float(np.max(jw.error) / np.max(np.abs(jw.closed_form)))
+    seed_j = float(
+        np.max(np.abs(res.seed_z3["jw"] - jw.closed_form)) / np.max(np.abs(jw.closed_form))
+    )
+    blocks += [
+        ("img", "fig2_z3.png", "Fig. 2 — z₃(x) at μ² = 4, θ̄ = 0.1: closed form and RK45."),
+        ("img", "fig3_error.png", "Fig. 3 — error of the closed form against RK45 along the beam."),
+        (
+            "p",
+            f"At μ² = 4 the largest difference is {err_r:.1e} of max|z₃| (the seed: "
+            "“identical agreement”). On s = jω the corrected closed form agrees with RK45 to "
+            f"{err_j:.1e}, while the closed form built on the printed Re{{cos σx}} differs by "
+            f"{seed_j:.0%}:",
+        ),
+        ("img", "fig2_z3_jw.png", "z₃(x) on the frequency axis, with the printed form."),
+        (
+            "img",
+            "fig_fundamental_jw.png",
+            "The fundamental function on s = jω: the printed Re{cos σx} departs from expm.",
+        ),
+    ]
+
+    # --- Figs. 4-6 -----------------------------------------------------------------------
+    blocks.append(("h2", "Figs. 4–6: frequency responses, exact against approximations"))
+    blocks.append(
+        (
+            "p",
+            f"Exact model, the seed's {SEED_N_MODES} assumed modes, and "
+            f"{res.fem_elements} Hermite-cubic finite elements (the same 21 DOFs). "
+            f"Tip deflection ȳ(L)/u in {lu}/({tu}) and hub angle θ/u in rad/({tu}).",
+        )
+    )
+    names = {
+        "mode1": ("fig4_mode1.png", "Fig. 4 — around the first flexible mode"),
+        "mode2": ("fig5_mode2.png", "Fig. 5 — around the second flexible mode"),
+        "modes3to6": ("fig6_modes3to6.png", "Fig. 6 — modes 3 to 6"),
+    }
+    for band, (fname, caption) in names.items():
+        cols = res.responses[band]
+        fig = plotting.bode_plot(
+            [cols["tip"], cols["hub"]],
+            ["tip deflection ȳ(L)/u", "hub angle θ/u"],
+            [f"{lu}/({tu})", f"rad/({tu})"],
+            caption,
+            markers=[r["exact"] for r in res.table2],
+        )[0]
+        plotting.save(fig, str(d / fname))
+        blocks.append(("img", fname, caption))
+        header = ["omega_rad_s"]
+        data = [cols["tip"][0].omega]
+        for out in ("tip", "hub"):
+            for fr in cols[out]:
+                tag = fr.model.split(" (")[0].replace(" ", "_")
+                header += [f"{out}_{tag}_real", f"{out}_{tag}_imag"]
+                data += [fr.response.real, fr.response.imag]
+        _csv(d / f"frf_{band}.csv", header, zip(*data, strict=True))
+
+    # --- Table 2 ---------------------------------------------------------------------------
+    blocks.append(("h2", "Table 2: natural frequencies (rad/s)"))
+    cols2 = list(res.table2[0].keys())
+    _csv(d / "table2.csv", cols2, ([row[c] for c in cols2] for row in res.table2))
+    _json(d / "table2.json", res.table2)
+    blocks.append(
+        (
+            "table",
+            [
+                "mode",
+                "seed Table 2",
+                f"assumed modes N={SEED_N_MODES}",
+                f"finite elements E={res.fem_elements}",
+                "exact (free hub)",
+                "seed error %",
+                "assumed-modes error %",
+                "FE error %",
+                "exact clamped hub (zeros of θ/u)",
+            ],
+            [
+                [
+                    r["mode"],
+                    _fmt(r["seed_table2"]),
+                    _fmt(r["assumed_modes_20"]),
+                    _fmt(r["finite_elements"]),
+                    _fmt(r["exact"]),
+                    f"{r['seed_error_percent']:.2e}",
+                    f"{r['assumed_modes_error_percent']:.2e}",
+                    f"{r['finite_elements_error_percent']:.2e}",
+                    _fmt(float(res.clamped[i])),
+                ]
+                for i, r in enumerate(res.table2)
+            ],
+        )
+    )
+    _csv(
+        d / "clamped_frequencies.csv",
+        ["mode", "exact_clamped_rad_s"],
+        ((k + 1, float(w)) for k, w in enumerate(res.clamped)),
+    )
+    _json(d / "clamped_frequencies.json", [float(w) for w in res.clamped])
+
+    # --- convergence -------------------------------------------------------------------
+    blocks.append(("h2", "Convergence of the approximations"))
+    am, fe = res.convergence["assumed-modes"], res.convergence["fem"]
+    fig = plotting.convergence_plot(
+        [am, fe], ["number of assumed modes N", "number of finite elements E"]
+    )[0]
+    plotting.save(fig, str(d / "fig_convergence.png"))
+    rows = am.rows() + fe.rows()
+    _csv(d / "convergence.csv", list(rows[0].keys()), ([r[k] for k in r] for r in rows))
+    _json(d / "convergence.json", rows)
+    blocks += [
+        (
+            "img",
+            "fig_convergence.png",
+            "Relative error of the first six frequencies against model size.",
+        ),
+        (
+            "p",
+            f"Finite elements converge at the rate h^{fe.rate(2):.2f} (mode 2, fitted); assumed "
+            f"modes at N^{-am.rate(2):.2f}. Both approach the exact frequencies from above.",
+        ),
+        ("pre", str(am) + "\n\n" + str(fe)),
+    ]
+    _json(
+        d / "results.json",
+        {
+            "system": sysm.to_dict(),
+            "flexhub_version": __version__,
+            "table2": res.table2,
+            "clamped_frequencies_rad_s": [float(w) for w in res.clamped],
+            "figs_2_3_max_relative_error": {
+                "real_s": err_r,
+                "jw": err_j,
+                "printed_form_jw": seed_j,
+            },
+            "claims": [c.__dict__ for c in res.claims],
+        },
+    )
+    return blocks
+
+
+def _markdown(blocks: list[Block]) -> str:
+    out = []
+    for b in blocks:
+        kind = b[0]
+        if kind == "h1":
+            out.append(f"# {b[1]}\n")
+        elif kind == "h2":
+            out.append(f"## {b[1]}\n")
+        elif kind == "p":
+            out.append(f"{b[1]}\n")
+        elif kind == "pre":
+            out.append(f"```\n{b[1]}\n```\n")
+        elif kind == "img":
+            out.append(f"![{b[2]}]({b[1]})\n\n*{b[2]}*\n")
+        elif kind == "table":
+            head, rows = b[1], b[2]
+            out.append("| " + " | ".join(map(str, head)) + " |")
+            out.append("|" + "---|" * len(head))
+            out += ["| " + " | ".join(map(str, r)) + " |" for r in rows]
+            out.append("")
+    return "\n".join(out)
+
+
+def _inline(text: str) -> str:
+    t = html.escape(text)
+    parts = t.split("**")
+    return "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+
+
+def _html(blocks: list[Block], d: Path) -> str:
+    body = []
+    for b in blocks:
+        kind = b[0]
+        if kind == "h1":
+            body.append(f"<h1>{html.escape(b[1])}</h1>")
+        elif kind == "h2":
+            body.append(f"<h2>{html.escape(b[1])}</h2>")
+        elif kind == "p":
+            body.append(f"<p>{_inline(b[1])}</p>")
+        elif kind == "pre":
+            body.append(f"<pre>{html.escape(b[1])}</pre>")
+        elif kind == "img":
+            data = base64.b64encode((d / b[1]).read_bytes()).decode("ascii")
+            body.append(
+                f'<figure><img alt="{html.escape(b[2])}" src="data:image/png;base64,'
+                f'{data}"><figcaption>{html.escape(b[2])}</figcaption></figure>'
+            )
+        elif kind == "table":
+            head = "".join(f"<th>{html.escape(str(h))}</th>" for h in b[1])
+            rows = "".join(
+                "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
+                for r in b[2]
+            )
+            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+    style = (
+        "body{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.45}"
+        "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;"
+        "padding:3px 7px;text-align:right}img{max-width:100%}figcaption{font-style:italic}"
+        "pre{background:#f4f4f4;padding:8px;overflow-x:auto}"
+    )
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>flexhub paper "
+        f"reproduction</title><style>{style}</style></head><body>"
+        + "\n".join(body)
+        + "</body></html>\n"
+    )

@@ -1,0 +1,229 @@
+"""The installed ``flexhub`` entry point: commands, JSON contracts, errors, the paper job."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexhub import AssumedModesModel, ExactModel, FiniteElementModel, HubBeam
+
+EXE = Path(sys.executable).with_name("flexhub")
+
+
+def run(*args, check=True):
+    proc = subprocess.run([str(EXE), *args], capture_output=True, text=True, timeout=300)
+    if check:
+        assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def test_entry_point_is_installed():
+    assert EXE.exists()
+    assert run("--version").stdout.startswith("flexhub ")
+
+
+def test_modes_json_contract():
+    out = json.loads(run("modes", "--n", "5", "--json").stdout)
+    np.testing.assert_allclose(
+        out["natural_frequencies"], ExactModel().natural_frequencies(5), rtol=1e-15
+    )
+    out = json.loads(
+        run(
+            "modes", "--n", "3", "--hub", "clamped", "--method", "fem", "--size", "12", "--json"
+        ).stdout
+    )
+    want = FiniteElementModel(HubBeam.paper(), 12).natural_frequencies(3, hub="clamped")
+    np.testing.assert_allclose(out["natural_frequencies"], want, rtol=1e-12)
+    text = run("modes", "--n", "2").stdout
+    assert "rad/s" in text and "Hz" in text
+
+
+def test_frf_json_and_csv(tmp_path):
+    out = json.loads(run("frf", "--omega", "1,7.5,30", "--output", "hub", "--json").stdout)
+    g = ExactModel().hub_angle(1j * np.array([1, 7.5, 30]))
+    assert out["omega"] == [1.0, 7.5, 30.0]
+    np.testing.assert_allclose(np.array(out["real"]) + 1j * np.array(out["imag"]), g, rtol=1e-14)
+    csv = tmp_path / "frf.csv"
+    png = tmp_path / "frf.png"
+    run(
+        "frf",
+        "--omega-min",
+        "1",
+        "--omega-max",
+        "100",
+        "--num",
+        "50",
+        "--output",
+        "x=2.0",
+        "--method",
+        "assumed-modes",
+        "--csv",
+        str(csv),
+        "--plot",
+        str(png),
+    )
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert data.shape == (50, 5)
+    want = AssumedModesModel(HubBeam.paper(), 20).deflection(1j * data[:, 0], 2.0)
+    np.testing.assert_allclose(data[:, 3] + 1j * data[:, 4], want, rtol=1e-12)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_system_and_compare(tmp_path):
+    f = tmp_path / "sat.toml"
+    f.write_text(
+        "hub_inertia = 5.0\nhub_radius = 0.3\nlength = 2.0\nlinear_density = 2.7\n"
+        "youngs_modulus = 70e9\narea_moment = 8.3e-10\ntip_mass = 0.5\n"
+    )
+    out = json.loads(run("system", "--system", str(f), "--json").stdout)
+    s = HubBeam.from_toml(f)
+    assert out["total_inertia"] == pytest.approx(s.total_inertia, rel=1e-15)
+    out = json.loads(
+        run("compare", "--system", str(f), "--sizes", "4,8", "--n", "3", "--json").stdout
+    )
+    assert len(out["rows"]) == 2 * 2 * 3
+    np.testing.assert_allclose(out["exact_rad_s"], ExactModel(s).natural_frequencies(3))
+    assert "relative error" in run("compare", "--sizes", "4,8", "--n", "2").stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "phrase"),
+    [
+        (["modes", "--n", "0"], "--n"),
+        (["modes", "--method", "spectral"], "--method"),
+        (["modes", "--hub", "pinned"], "--hub"),
+        (["frf", "--output", "x=9"], "[0, 4]"),
+        (["frf", "--omega-min", "10", "--omega-max", "1"], "--omega-min"),
+        (["frf", "--omega", "1,a"], "--omega"),
+        (["compare", "--sizes", "0,4"], "--sizes"),
+        (["system", "--system", "/no/such/file.toml"], "does not exist"),
+        (["nonsense"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, phrase):
+    proc = run(*args, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and phrase in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("content", "phrase"),
+    [
+        ("length = = 1", "not valid TOML"),
+        (
+            "hub_inertia = 8.0\nhub_radius = 1\nlength = -4\nlinear_density = 0.02\n"
+            "youngs_modulus = 1e9\narea_moment = 1e-7\n",
+            "length",
+        ),
+        (
+            "hub_inertia = 8.0\nhub_radius = 1\nlength = 4\nlinear_density = 0.02\n"
+            "youngs_modulus = 1e9\narea_moment = 1e-7\ncolour = 'red'\n",
+            "colour",
+        ),
+    ],
+)
+def test_bad_system_files(tmp_path, content, phrase):
+    f = tmp_path / "s.toml"
+    f.write_text(content)
+    proc = run("modes", "--system", str(f), check=False)
+    assert proc.returncode == 2 and phrase in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_failed_run_leaves_files_alone(tmp_path):
+    good = tmp_path / "frf.csv"
+    good.write_text("good\n")
+    proc = run("frf", "--output", "x=99", "--csv", str(good), check=False)
+    assert proc.returncode == 2 and good.read_text() == "good\n"
+    proc = run("frf", "--output", "moment@-1", "--csv", str(tmp_path / "new.csv"), check=False)
+    assert proc.returncode == 2 and not (tmp_path / "new.csv").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frf.csv"]
+
+
+@pytest.fixture(scope="module")
+def paper_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper") / "out"
+    proc = run("paper", "--out", str(out))
+    assert "Table 2" in proc.stderr  # progress on stderr
+    return out
+
+
+EXPECTED = [
+    "report.md",
+    "report.html",
+    "results.json",
+    "claims.json",
+    "table2.csv",
+    "table2.json",
+    "clamped_frequencies.csv",
+    "clamped_frequencies.json",
+    "convergence.csv",
+    "convergence.json",
+    "frf_mode1.csv",
+    "frf_mode2.csv",
+    "frf_modes3to6.csv",
+    "z3_real.csv",
+    "z3_jw.csv",
+    "fundamental_jw.csv",
+    "fig2_z3.png",
+    "fig2_z3_jw.png",
+    "fig3_error.png",
+    "fig_fundamental_jw.png",
+    "fig4_mode1.png",
+    "fig5_mode2.png",
+    "fig6_modes3to6.png",
+    "fig_convergence.png",
+]
+
+
+def test_paper_writes_every_file(paper_dir):
+    names = {p.name for p in paper_dir.iterdir()}
+    assert set(EXPECTED) <= names
+    assert not any(n.startswith(".") for n in names)
+    html = (paper_dir / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 8  # self-contained
+    md = (paper_dir / "report.md").read_text()
+    for png in (n for n in EXPECTED if n.endswith(".png")):
+        assert f"({png})" in md
+
+
+def test_paper_data_agree_with_the_library(paper_dir):
+    system = HubBeam.paper()
+    table = json.loads((paper_dir / "table2.json").read_text())
+    exact = ExactModel(system).natural_frequencies(6)
+    am = AssumedModesModel(system, 20).natural_frequencies(6)
+    np.testing.assert_allclose([r["exact"] for r in table], exact, rtol=1e-15)
+    np.testing.assert_allclose([r["assumed_modes_20"] for r in table], am, rtol=1e-12)
+    assert [r["seed_table2"] for r in table] == [
+        5.531,
+        51.7566,
+        156.6555,
+        306.0268,
+        497.9744,
+        751.0886,
+    ]
+    clamped = json.loads((paper_dir / "clamped_frequencies.json").read_text())
+    np.testing.assert_allclose(clamped, ExactModel(system).natural_frequencies(6, hub="clamped"))
+    frf = np.loadtxt(paper_dir / "frf_mode2.csv", delimiter=",", skiprows=1)
+    g = ExactModel(system).deflection(1j * frf[:, 0], system.length)
+    np.testing.assert_allclose(frf[:, 1] + 1j * frf[:, 2], g, rtol=1e-12)
+    z3 = np.loadtxt(paper_dir / "z3_real.csv", delimiter=",", skiprows=1)
+    assert np.max(np.abs(z3[:, 1] - z3[:, 3])) < 1e-12
+    claims = json.loads((paper_dir / "claims.json").read_text())
+    first = next(c for c in claims if "first mode" in c["quote"])
+    assert first["holds"] is False  # 20 assumed modes capture mode 1 to ~6e-6
+    md = (paper_dir / "report.md").read_text()
+    assert f"{exact[0]:.6g}" in md and "does not hold" in md
+
+
+def test_paper_refuses_a_file_as_output(tmp_path):
+    f = tmp_path / "x"
+    f.write_text("keep")
+    proc = run("paper", "--out", str(f), "--quiet", check=False)
+    assert proc.returncode == 2 and f.read_text() == "keep"
+    assert proc.stderr.count("\n") == 1
