@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import strategies
 from flexhub import AssumedModesModel, ExactModel, FiniteElementModel, HubBeam
 from flexhub.analysis.convergence import convergence
 from flexhub.approx.assumed_modes import IllConditionedWarning
@@ -150,17 +151,7 @@ def test_bad_sizes():
         convergence(HubBeam.paper(), "spectral", [4])
 
 
-systems = st.builds(
-    HubBeam,
-    hub_inertia=st.floats(1e-2, 1e3),
-    hub_radius=st.floats(0.0, 2.0),
-    length=st.floats(0.5, 10.0),
-    linear_density=st.floats(0.01, 10.0),
-    youngs_modulus=st.floats(1e6, 1e11),
-    area_moment=st.floats(1e-10, 1e-5),
-    tip_mass=st.floats(0.0, 10.0),
-    tip_inertia=st.floats(0.0, 1.0),
-)
+systems = strategies.systems()
 
 
 @settings(max_examples=25, deadline=None)

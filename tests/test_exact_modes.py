@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import strategies
 from flexhub import ExactModel, HubBeam
 from reference import SYSTEMS, char_clamped_mp, char_free_mp, roots_mp
 
@@ -184,17 +185,7 @@ def test_bad_arguments():
         m.state_space(damping=-0.1)
 
 
-systems = st.builds(
-    HubBeam,
-    hub_inertia=st.floats(1e-3, 1e4),
-    hub_radius=st.floats(0.0, 3.0),
-    length=st.floats(0.3, 20.0),
-    linear_density=st.floats(0.01, 10.0),
-    youngs_modulus=st.floats(1e6, 1e11),
-    area_moment=st.floats(1e-10, 1e-5),
-    tip_mass=st.floats(0.0, 50.0),
-    tip_inertia=st.floats(0.0, 5.0),
-)
+systems = strategies.systems(wide=True)
 
 
 @settings(max_examples=50, deadline=None)

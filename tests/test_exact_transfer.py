@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+import strategies
 from flexhub import ExactModel, HubBeam
 from reference import SYSTEMS, reference
 
@@ -151,17 +152,7 @@ def test_broadcasting_shapes():
         m.deflection(1j, 4.5)
 
 
-systems = st.builds(
-    HubBeam,
-    hub_inertia=st.floats(1e-2, 1e3),
-    hub_radius=st.floats(0.0, 2.0),
-    length=st.floats(0.5, 10.0),
-    linear_density=st.floats(0.01, 10.0),
-    youngs_modulus=st.floats(1e6, 1e11),
-    area_moment=st.floats(1e-10, 1e-5),
-    tip_mass=st.floats(0.0, 10.0),
-    tip_inertia=st.floats(0.0, 1.0),
-)
+systems = strategies.systems()
 freqs = st.complex_numbers(
     min_magnitude=1e-2, max_magnitude=1e5, allow_nan=False, allow_infinity=False
 )
@@ -200,9 +191,11 @@ def test_property_boundary_conditions(system, s):
     th = m.hub_angle(s)
     if not np.isfinite(th) or abs(th) == 0:
         return
-    # root: ȳ(0) = ȳ'(0) = 0 (w(0) = rθ, w'(0) = θ)
-    assert m.deflection(s, 0.0) == 0 or abs(m.deflection(s, 0.0)) < 1e-12 * abs(th) * (r + L)
-    assert abs(m.slope(s, 0.0)) < 1e-12 * abs(th)
+    # root: ȳ(0) = ȳ'(0) = 0 (w(0) = rθ, w'(0) = θ), up to rounding of order eps·λ
+    lam = np.sqrt(abs(s) / system.frequency_scale)
+    tol = 1e-14 * (1 + lam)
+    assert abs(m.deflection(s, 0.0)) <= tol * abs(th) * (r + L)
+    assert abs(m.slope(s, 0.0)) <= tol * abs(th)
     # tip: EI w'''(L) = m s² w(L) and EI w''(L) = −I_tip s² w'(L)
     wL = m.deflection(s, L) + (r + L) * th
     w1 = m.slope(s, L) + th

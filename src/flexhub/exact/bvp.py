@@ -50,18 +50,21 @@ class ExpBasis:
 
     def values(self, xhat: NDArray[np.float64], order: int) -> Array:
         """Normalised ``order``-th derivative of each function at x̂; shape (N, X, 4)."""
-        lam = self.lam[:, None]
-        x = xhat[None, :]
-        phi = np.stack(
-            [
-                np.exp(-lam * x),
-                np.exp(-lam * (1.0 - x)),
-                np.exp(1j * lam * x),
-                np.exp(1j * lam * (1.0 - x)),
-            ],
-            axis=-1,
-        )
-        return phi * _P**order
+        return exp_values(self.lam[:, None], xhat[None, :], order)
+
+
+def exp_values(lam: Array, x: NDArray[np.float64], order: int) -> Array:
+    """Exponential-basis functions (normalised derivative ``order``) at broadcast (λ, x̂)."""
+    phi = np.stack(
+        [
+            np.exp(-lam * x),
+            np.exp(-lam * (1.0 - x)),
+            np.exp(1j * lam * x),
+            np.exp(1j * lam * (1.0 - x)),
+        ],
+        axis=-1,
+    )
+    return phi * _P**order
 
 
 @dataclass(frozen=True)

@@ -218,3 +218,44 @@ def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:
     sgn = np.where(dcc >= 0, 1, -1)
     parity = np.where(i % 2 == 0, 1, -1)
     return i - (1 - parity * sgn) // 2
+
+
+def hub_ratio_real(
+    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(Δ_c, Δ_f)`` times 2e^{−λ} on the real λ axis, lean: the fast path of θ/u on s = jω.
+
+    The same product forms as :func:`characteristic_real`, with the polynomial coefficients
+    regrouped in u = λ² so that a point costs three transcendental functions and ~40 flops.
+    """
+    r, m, j, h = rhat, mhat, jhat, hhat
+    p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
+    k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
+    e1 = np.exp(-lam)
+    e2 = e1 * e1
+    e1 *= 2.0
+    c, s = np.cos(lam), np.sin(lam)
+    chs = 1.0 + e2
+    shs = 1.0 - e2
+    shc = shs * c
+    chs_ = chs * s
+    chc = chs * c
+    u = lam * lam
+    u2 = u * u
+    jm = j * m
+    dc = (
+        (1.0 + jm * u2) * e1
+        + m * lam * (shc - chs_)
+        - j * lam * u * (shc + chs_)
+        + (1.0 - jm * u2) * chc
+    )
+    A = lam * u * (w7 * u2 - p)
+    B = lam * (1.0 - q * u2)
+    df = (
+        -h * u2 * (1.0 + jm * u2) * e1
+        + A * (shc + chs_)
+        + B * (shc - chs_)
+        + u2 * (k8 * u2 - k4) * chc
+        + u * (z6 * u2 - z) * (shs * s)
+    )
+    return dc, df

@@ -39,6 +39,7 @@ from .functions import (
     SMALL_LAMBDA,
     canonical_lambda,
     characteristic_complex,
+    hub_ratio_real,
     krylov,
     krylov_h,
     small_tip,
@@ -46,6 +47,7 @@ from .functions import (
 
 Array = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
+_CHUNK = 8192
 
 
 def _safe_ratio(num: Array, den: Array) -> Array:
@@ -92,16 +94,43 @@ class ExactModel(Model):
     # ------------------------------------------------------------------ hub angle
     def hub_angle(self, s: ArrayLike) -> Array:
         sa = np.asarray(s, dtype=complex)
+        flat = sa.reshape(-1)
+        out = np.empty(flat.shape, dtype=complex)
+        # Work in cache-sized chunks: the formula has ~40 temporaries, and at 1e6 points
+        # allocating them (not the arithmetic) would dominate.
+        for i in range(0, flat.size, _CHUNK):
+            out[i : i + _CHUNK] = self._hub_angle_flat(flat[i : i + _CHUNK])
+        return out.reshape(sa.shape)
+
+    def _hub_angle_flat(self, sa: Array) -> Array:
+        scale = self._L / self._EI
+        if not sa.real.any():
+            # s = jω: λ = √(|ω|/ω_ref) is real and the real product forms are exact
+            lam = np.sqrt(np.abs(sa.imag) / self._wref)
+            if lam.min() > SMALL_LAMBDA and lam.max() <= 1e30:
+                dcr, dfr = hub_ratio_real(lam, *self._dims)
+                g = np.empty(sa.shape, dtype=complex)
+                ok = dfr != 0
+                g.real = np.divide(scale * dcr, dfr, out=np.full(sa.shape, np.inf), where=ok)
+                g.imag = 0.0
+                return g
         mu, huge = self._mu_huge(sa)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
-        scale = self._L / self._EI
         small = amu <= SMALL_LAMBDA**4
         large = ~(small | huge)
+        axis = large & (sa.real == 0)
+        large &= ~axis
         if small.any():
             m = mu[small]
             det, _, _, den = self._small_tip(m)
             out[small] = _safe_ratio(scale * det, m * den)
+        if axis.any():
+            lam_r = np.sqrt(np.sqrt(mu[axis].real))
+            dcr, dfr = hub_ratio_real(lam_r, *self._dims)
+            out[axis] = _safe_ratio(
+                np.asarray(scale * dcr, dtype=complex), np.asarray(dfr, dtype=complex)
+            )
         if large.any():
             lam, flip = canonical_lambda(mu[large])
             dc, df = characteristic_complex(lam, *self._dims)
@@ -120,13 +149,13 @@ class ExactModel(Model):
         sa = np.asarray(s, dtype=complex)
         xhat = check_x(self.system, x) / self._L
         shape = np.broadcast_shapes(sa.shape, xhat.shape)
-        sb = np.broadcast_to(sa, shape).reshape(-1)
+        # Solve once per given frequency, then evaluate at every position it pairs with.
+        sf = sa.reshape(-1)
+        inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
-        # Solve once per distinct frequency, then evaluate at every position.
-        su, inv = np.unique(sb, return_inverse=True)
-        mu, huge = self._mu_huge(su)
+        mu, huge = self._mu_huge(sf)
         amu = np.abs(mu)
-        out = np.empty(sb.shape, dtype=complex)
+        out = np.empty(inv.shape, dtype=complex)
         small = amu <= SMALL_LAMBDA**4
         large = ~(small | huge)
         rhat = self._dims[0]
@@ -134,29 +163,27 @@ class ExactModel(Model):
             if not mask.any():
                 continue
             idx = np.flatnonzero(mask)
-            sel = np.isin(inv, idx)
-            pos = np.searchsorted(idx, inv[sel])
+            sel = mask[inv]
+            # position of each selected point's frequency within idx
+            where = np.full(sf.size, -1)
+            where[idx] = np.arange(idx.size)
+            pos = where[inv[sel]]
             xs = xb[sel]
             if kind == "small":
                 out[sel] = self._small_field(mu[idx][pos], xs, order)
             elif kind == "large":
                 lam, flip = canonical_lambda(mu[idx])
-                basis = bvp.ExpBasis(lam)
-                coef = bvp.solve(basis, lam**4, self._dims)
-                w = (
-                    np.einsum(
-                        "pj,pj->p",
-                        _exp_values_pointwise(lam[pos], xs, order),
-                        coef[pos, :4],
-                    )
-                    * lam[pos] ** order
-                )
+                coef = bvp.solve(bvp.ExpBasis(lam), lam**4, self._dims)
+                lp = lam[pos]
+                w = np.einsum("pj,pj->p", bvp.exp_values(lp, xs, order), coef[pos, :4])
+                if order:
+                    w *= lp**order
                 theta = coef[pos, 4]
                 rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
                 f = w - rigid
                 out[sel] = np.where(flip[pos], f.conj(), f)
             else:
-                shat = np.asarray(su[idx][pos] / self._wref, dtype=np.complex128)
+                shat = np.asarray(sf[idx][pos] / self._wref, dtype=np.complex128)
                 th = inverse_square(shat) / self._dims[3]
                 interior = xs > 0
                 if order == 0:
@@ -165,7 +192,7 @@ class ExactModel(Model):
                     out[sel] = np.where(interior, -th, 0.0)
                 else:
                     out[sel] = 0.0
-        return _real_on_axes(out, np.broadcast_to(mu[inv], sb.shape)).reshape(shape)
+        return _real_on_axes(out, mu[inv]).reshape(shape)
 
     def _small_field(self, mu: Array, xs: NDArray[np.float64], order: int) -> Array:
         det, nc, nd, den = self._small_tip(mu)
@@ -259,17 +286,3 @@ def _check_n(n: int) -> int:
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
         raise ValueError(f"n = {n!r} is out of range: it must be an integer >= 1")
     return int(n)
-
-
-def _exp_values_pointwise(lam: Array, xs: NDArray[np.float64], order: int) -> Array:
-    """Exponential-basis functions (normalised derivative ``order``) at paired (λ, x̂)."""
-    phi = np.stack(
-        [
-            np.exp(-lam * xs),
-            np.exp(-lam * (1.0 - xs)),
-            np.exp(1j * lam * xs),
-            np.exp(1j * lam * (1.0 - xs)),
-        ],
-        axis=-1,
-    )
-    return phi * bvp._P**order

@@ -1,0 +1,1 @@
+"""flexhub benchmarks: run with ``python -m benchmarks``."""

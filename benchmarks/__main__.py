@@ -1,0 +1,270 @@
+"""flexhub benchmarks: every main path, side by side with what a user would use instead.
+
+    python -m benchmarks              # full sizes; writes benchmarks/results.json and .md
+    python -m benchmarks --smoke      # tiny sizes, for CI (asserts nothing about speed)
+
+Each figure is the median of repeated runs after a warm-up. Comparisons run in one process,
+one right after the other, and are reported as ratios: absolute times drift on a shared
+machine, ratios much less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy
+
+import flexhub
+from flexhub import AssumedModesModel, ExactModel, FiniteElementModel, HubBeam
+from flexhub.approx.assumed_modes import IllConditionedWarning
+
+HERE = Path(__file__).resolve().parent
+
+
+def timeit(func: Callable[[], Any], repeat: int, warmup: int = 1) -> float:
+    """Median wall time of ``func`` in seconds, after ``warmup`` untimed calls."""
+    for _ in range(warmup):
+        func()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def machine() -> dict[str, Any]:
+    info: dict[str, Any] = {
+        "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "flexhub": flexhub.__version__,
+    }
+    try:
+        import control
+
+        info["control"] = control.__version__
+    except ImportError:  # pragma: no cover
+        info["control"] = None
+    return info
+
+
+def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """1. Exact hub_angle against python-control on the 20-mode assumed-modes state space."""
+    import control
+
+    system = HubBeam.paper()
+    exact = ExactModel(system)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IllConditionedWarning)
+        am = AssumedModesModel(system, 20)
+    sys_am = am.to_control(outputs=("hub",))
+    n = sizes["frf_points"]
+    omega = np.geomspace(0.1, 1000.0, n)
+    t_exact = timeit(lambda: exact.hub_angle(1j * omega), repeat)
+    t_ctrl = timeit(lambda: control.frequency_response(sys_am, omega), max(1, repeat // 2))
+    g_exact = exact.hub_angle(1j * omega)
+    g_am = np.asarray(control.frequency_response(sys_am, omega).complex).reshape(-1)
+    rel = np.abs(g_am - g_exact) / np.abs(g_exact)
+    big = np.geomspace(0.1, 1000.0, sizes["frf_big"])
+    t_big = timeit(lambda: exact.hub_angle(1j * big), repeat)
+    return {
+        "points": n,
+        "exact_points_per_s": n / t_exact,
+        "control_points_per_s": n / t_ctrl,
+        "speedup_exact_over_control": t_ctrl / t_exact,
+        "assumed_modes_rel_error_median": float(np.median(rel)),
+        "assumed_modes_rel_error_max": float(np.max(rel)),
+        "exact_points_per_s_at_big": sizes["frf_big"] / t_big,
+        "exact_ns_per_point_at_big": 1e9 * t_big / sizes["frf_big"],
+        "big_points": sizes["frf_big"],
+    }
+
+
+def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
+    system = HubBeam.paper()
+    exact = ExactModel(system)
+    out: dict[str, Any] = {"exact_seconds": {}}
+    for n in sizes["modes"]:
+        out["exact_seconds"][str(n)] = timeit(lambda n=n: exact.natural_frequencies(n), repeat)
+    n_fem = sizes["fem_modes"]
+    ref = exact.natural_frequencies(n_fem)
+    fem_rows = []
+    for e in sizes["fem_elements"]:
+
+        def run(e: int = e) -> np.ndarray:
+            return FiniteElementModel(system, e).natural_frequencies(n_fem)
+
+        t = timeit(run, max(1, repeat // 3))
+        err = np.abs(run() / ref - 1)
+        fem_rows.append(
+            {
+                "elements": e,
+                "seconds": t,
+                "max_rel_error": float(err.max()),
+                "rel_error_mode1": float(err[0]),
+            }
+        )
+    t_ex = timeit(lambda: exact.natural_frequencies(n_fem), repeat)
+    out.update({"fem_modes": n_fem, "fem": fem_rows, "exact_seconds_fem_modes": t_ex})
+    return out
+
+
+def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """3. Assembly plus eigen-solution of the assumed-modes model."""
+    system = HubBeam.paper()
+    out = {}
+    for n in sizes["am"]:
+
+        def run(n: int = n) -> None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", IllConditionedWarning)
+                AssumedModesModel(system, n).natural_frequencies(min(6, n))
+
+        out[str(n)] = timeit(run, repeat)
+    return out
+
+
+def bench_paper(repeat: int) -> float:
+    """4. flexhub paper end to end (compute and write everything)."""
+    from flexhub.report.paper import compute
+    from flexhub.report.write import write_report
+
+    def run() -> None:
+        with tempfile.TemporaryDirectory() as d:
+            write_report(compute(), Path(d) / "out")
+
+    return timeit(run, repeat, warmup=1)
+
+
+def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """5. deflection at 100 positions times 10,000 frequencies."""
+    system = HubBeam.paper()
+    exact = ExactModel(system)
+    x = np.linspace(0.0, system.length, sizes["defl_x"])
+    w = np.geomspace(0.1, 1000.0, sizes["defl_w"])
+    t = timeit(lambda: exact.deflection(1j * w[:, None], x[None, :]), repeat)
+    return {
+        "positions": x.size,
+        "frequencies": w.size,
+        "seconds": t,
+        "points_per_s": x.size * w.size / t,
+    }
+
+
+FULL = {
+    "frf_points": 2000,
+    "frf_big": 1_000_000,
+    "modes": [100, 1000, 10000],
+    "fem_modes": 100,
+    "fem_elements": [100, 200, 400, 600],
+    "am": [20, 100, 200],
+    "defl_x": 100,
+    "defl_w": 10_000,
+}
+SMOKE = {
+    "frf_points": 50,
+    "frf_big": 2000,
+    "modes": [10, 50],
+    "fem_modes": 10,
+    "fem_elements": [20],
+    "am": [5, 10],
+    "defl_x": 5,
+    "defl_w": 20,
+}
+
+
+def markdown(res: dict[str, Any]) -> str:
+    m = res["machine"]
+    f = res["frf"]
+    lines = [
+        "# flexhub benchmark results",
+        "",
+        f"Measured {m['date']} on {m['platform']} ({m['cpus']} CPUs), Python {m['python']}, "
+        f"numpy {m['numpy']}, scipy {m['scipy']}, python-control {m['control']}. "
+        f"Medians after a warm-up{'; SMOKE sizes' if res['smoke'] else ''}.",
+        "",
+        "| benchmark | flexhub | alternative | ratio |",
+        "|---|---|---|---|",
+        f"| 1. θ/u on {f['points']} ω in [0.1, 1000] rad/s | exact: "
+        f"{f['exact_points_per_s']:.3g} points/s | python-control, 20 assumed modes: "
+        f"{f['control_points_per_s']:.3g} points/s | {f['speedup_exact_over_control']:.0f}× |",
+    ]
+    mo = res["modes"]
+    for n, t in mo["exact_seconds"].items():
+        lines.append(f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms | | |")
+    for row in mo["fem"]:
+        lines.append(
+            f"| 2. first {mo['fem_modes']} frequencies | exact: "
+            f"{1e3 * mo['exact_seconds_fem_modes']:.1f} ms (to 1e-15) | FEM E={row['elements']}:"
+            f" {1e3 * row['seconds']:.0f} ms, max error {row['max_rel_error']:.1e} | "
+            f"{row['seconds'] / mo['exact_seconds_fem_modes']:.3g}× |"
+        )
+    for n, t in res["assumed_modes"].items():
+        lines.append(f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms | | |")
+    lines.append(f"| 4. `flexhub paper` end to end | {res['paper_seconds']:.2f} s | | |")
+    d = res["deflection"]
+    lines.append(
+        f"| 5. deflection, {d['positions']} x × {d['frequencies']} ω | "
+        f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s) | | |"
+    )
+    lines += [
+        "",
+        f"Accuracy of the 20-mode assumed-modes model against exact on grid 1: median relative "
+        f"error {f['assumed_modes_rel_error_median']:.1e}, max {f['assumed_modes_rel_error_max']:.1e}.",  # noqa: E501
+        f"Exact θ/u at {f['big_points']} points on s = jω: {f['exact_points_per_s_at_big']:.3g} "
+        f"points/s, {f['exact_ns_per_point_at_big']:.0f} ns per point against a physical limit "
+        "of roughly 50–100 ns (three transcendental functions and ~40 flops per point) — "
+        f"{f['exact_ns_per_point_at_big'] / 75:.1f}× the middle of that range.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes (CI)")
+    ap.add_argument("--out", default=str(HERE), help="folder for results.json / results.md")
+    args = ap.parse_args(argv)
+    sizes = SMOKE if args.smoke else FULL
+    repeat = 3 if args.smoke else 7
+    res: dict[str, Any] = {"machine": machine(), "smoke": args.smoke, "sizes": sizes}
+    steps: list[tuple[str, Callable[[], Any]]] = [
+        ("frf", lambda: bench_frf(sizes, repeat)),
+        ("modes", lambda: bench_modes(sizes, repeat)),
+        ("assumed_modes", lambda: bench_assumed_modes(sizes, repeat)),
+        ("paper_seconds", lambda: bench_paper(1 if args.smoke else 3)),
+        ("deflection", lambda: bench_deflection(sizes, repeat)),
+    ]
+    for key, func in steps:
+        print(f"running {key} ...", file=sys.stderr, flush=True)
+        res[key] = func()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(res, indent=1) + "\n")
+    md = markdown(res)
+    (out / "results.md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
