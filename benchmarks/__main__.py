@@ -175,7 +175,7 @@ FULL = {
     "frf_big": 1_000_000,
     "modes": [100, 1000, 10000],
     "fem_modes": 100,
-    "fem_elements": [100, 200, 400, 600],
+    "fem_elements": [100, 200, 400, 600, 2000],
     "am": [20, 100, 200],
     "defl_x": 100,
     "defl_w": 10_000,
@@ -214,8 +214,9 @@ def markdown(res: dict[str, Any]) -> str:
     for row in mo["fem"]:
         lines.append(
             f"| 2. first {mo['fem_modes']} frequencies | exact: "
-            f"{1e3 * mo['exact_seconds_fem_modes']:.1f} ms (to 1e-15) | FEM E={row['elements']}:"
-            f" {1e3 * row['seconds']:.0f} ms, max error {row['max_rel_error']:.1e} | "
+            f"{1e3 * mo['exact_seconds_fem_modes']:.1f} ms | FEM E={row['elements']}:"
+            f" {1e3 * row['seconds']:.0f} ms, max error {row['max_rel_error']:.1e} (mode 1:"
+            f" {row['rel_error_mode1']:.1e}) | "
             f"{row['seconds'] / mo['exact_seconds_fem_modes']:.3g}× |"
         )
     for n, t in res["assumed_modes"].items():
