@@ -9,7 +9,9 @@ nodal values: the stiffness never sees it, so K applied to a rigid rotation is e
 instead of a cancellation of eps·EI/h³ that would spoil the low modes of fine meshes.
 
 The hub inertia, beam and tip (mass m at x = L, rotary inertia I_tip) enter the mass matrix
-through the kinetic energy of Eq. 3. θ first keeps K and M banded; they are assembled sparse.
+through the kinetic energy of Eq. 3. K is banded (it does not involve θ); M is banded plus a
+full first row and column (arrowhead), because the rigid rotation carries inertia at every
+node. Both are assembled sparse.
 """
 
 from __future__ import annotations

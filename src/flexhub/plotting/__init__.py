@@ -54,10 +54,15 @@ def bode_plot(
     lines = []
     for j, responses in enumerate(columns):
         ax_m, ax_p = axes[0, j], axes[1, j]
+        w = responses[0].omega
+        logx = w.min() > 0 and w.max() / w.min() > 3.0  # narrow bands read better linear
         for fr in responses:
             st = _style(fr.model)
-            lines += ax_m.semilogx(fr.omega, fr.magnitude_db, label=fr.model, **st)
-            lines += ax_p.semilogx(fr.omega, fr.phase_deg, label=fr.model, **st)
+            lines += ax_m.plot(fr.omega, fr.magnitude_db, label=fr.model, **st)
+            lines += ax_p.plot(fr.omega, fr.phase_deg, label=fr.model, **st)
+        if logx:
+            ax_m.set_xscale("log")
+            ax_p.set_xscale("log")
         lo, hi = responses[0].omega.min(), responses[0].omega.max()
         for w in markers:
             if lo <= w <= hi:

@@ -48,7 +48,7 @@ def _default(o: Any) -> Any:
 
 def _fmt(v: Any) -> str:
     if isinstance(v, float):
-        return f"{v:.6g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
+        return f"{v:.7g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
     return str(v)
 
 
