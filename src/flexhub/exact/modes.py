@@ -14,13 +14,15 @@ exact count. The rigid-body mode at ω = 0 is not counted.
 Roots
 -----
 A coarse grid in λ is counted, every cell that holds more than one root is split until each
-holds one, and each root is refined by bisection on the sign of the scaled Δ_f (free) or Δ_c
-(clamped) to the last bit. Δ is continuous and changes sign once in each such cell, so no root
-is skipped or found twice, at any mode number: the scaled forms neither overflow nor cancel.
+holds one, and each root is refined on the sign of the scaled Δ_f (free) or Δ_c (clamped) to
+the last bit, by safeguarded regula falsi (Illinois) that never leaves its bracket. Δ is
+continuous and changes sign once in each such cell, so no root is skipped or found twice, at
+any mode number: the scaled forms neither overflow nor cancel.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,15 +88,39 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     lo, up = lo[:n], up[:n]
     if lo.size < n or not np.array_equal(clo[:n], np.arange(n)):
         raise RuntimeError("mode counting is inconsistent")  # pragma: no cover
-    # Bisection on the sign of the scaled characteristic function.
-    flo = _char(dims, lo, hub)
-    for _ in range(80):
-        mid = 0.5 * (lo + up)
-        fm = _char(dims, mid, hub)
-        left = np.sign(fm) == np.sign(flo)
-        lo = np.where(left, mid, lo)
-        flo = np.where(left, fm, flo)
-        up = np.where(left, up, mid)
+    return _refine(lambda lam: _char(dims, lam, hub), lo, up)
+
+
+def _refine(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
+    """The sign change of f in each bracket [lo, up], to the last bit.
+
+    Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step
+    that leaves the bracket, or fails to halve it, becomes a bisection, so the bracket always
+    shrinks at least as fast as plain bisection does every other step.
+    """
+    flo, fup = f(lo), f(up)
+    side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
+    width = up - lo
+    for it in range(200):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = (lo * fup - up * flo) / (fup - flo)
+        # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
+        # that the last steps close the bracket instead of stalling at one end
+        tiny = 2.0 * np.spacing(up)
+        c = np.clip(np.where(np.isfinite(c), c, 0.5 * (lo + up)), lo + tiny, up - tiny)
+        bad = (up - lo <= 2.0 * tiny) | (it % 3 == 2) & (up - lo > 0.5 * width)
+        c = np.where(bad, 0.5 * (lo + up), c)
+        if it % 3 == 2:
+            width = up - lo
+        fc = f(c)
+        hit = fc == 0
+        left = (np.sign(fc) == np.sign(flo)) & ~hit  # root in (c, up]
+        # Illinois: halve the stale end's value when the same end moves twice running
+        fup = np.where(left & (side == -1), 0.5 * fup, fup)
+        flo = np.where(~left & ~hit & (side == 1), 0.5 * flo, flo)
+        lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
+        up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
+        side = np.where(left, -1, 1).astype(np.int8)
         if np.all(up - lo <= 2.0 * np.spacing(up)):
             break
     return 0.5 * (lo + up)

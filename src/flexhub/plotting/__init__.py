@@ -63,10 +63,9 @@ def bode_plot(
         if logx:
             ax_m.set_xscale("log")
             ax_p.set_xscale("log")
-        lo, hi = responses[0].omega.min(), responses[0].omega.max()
-        for w in markers:
-            if lo <= w <= hi:
-                ax_m.axvline(w, color="0.6", lw=0.6, ls="-", zorder=0)
+        for wk in markers:
+            if w.min() <= wk <= w.max():
+                ax_m.axvline(wk, color="0.6", lw=0.6, ls="-", zorder=0)
         unit = units[j] if j < len(units) else ""
         ax_m.set_ylabel(f"|{responses[0].output}| (dB re 1 {unit})".replace(" re 1 )", ")"))
         ax_p.set_ylabel("phase (deg)")
