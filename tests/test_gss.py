@@ -76,6 +76,14 @@ def test_closed_form_vs_rk45_and_boundary_conditions(s):
     assert abs(zL[5] - gamma * (zL[2] + (r + L) * theta)) < tol
 
 
+@pytest.mark.parametrize("s", [2.0, 20j, 2 + 7j])
+def test_tip_states_eqs_28_29_against_rk45(s):
+    z5, z6, z3L, z4L = G.tip_states(s)
+    Zn = G.integrate(s, [0.0, PAPER.length])
+    np.testing.assert_allclose([z5, z6], Zn[4:, 0], rtol=1e-9)
+    np.testing.assert_allclose([z3L, z4L], Zn[2:4, 1], rtol=1e-9)
+
+
 @pytest.mark.parametrize("s", POINTS)
 def test_gss_transfer_functions_match_exact_model(s):
     ex = ExactModel(PAPER)

@@ -199,7 +199,8 @@ def cmd_frf(args: argparse.Namespace) -> int:
         except ImportError:
             raise UsageError("--plot needs matplotlib: pip install 'flexhub[plot]'") from None
 
-        fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [out.units])[0]
+        unit = "" if out.kind == "bending_moment" else out.units
+        fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [unit])[0]
         with tempfile.TemporaryDirectory() as tmp:
             png = Path(tmp) / "plot.png"
             plotting.save(fig, str(png))
@@ -220,7 +221,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
                 }
             )
         )
-    elif not args.csv:
+    elif not (args.csv or args.plot):
         print(buf.getvalue(), end="")
     return 0
 

@@ -29,7 +29,7 @@ _UNITS = {
     "hub_angle": "rad per unit torque",
     "deflection": "length per unit torque",
     "slope": "rad per unit torque",
-    "bending_moment": "torque per unit torque",
+    "bending_moment": "moment per unit torque, dimensionless",
 }
 
 

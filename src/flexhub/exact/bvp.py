@@ -145,14 +145,6 @@ def solve(basis: Basis, mu: Array, dims: tuple[float, float, float, float]) -> A
         return out
 
 
-def null_vector(basis: Basis, mu: Array, dims: tuple[float, float, float, float]) -> Array:
-    """Right singular vector of the smallest singular value: the free-vibration solution."""
-    A = system_matrix(basis, mu, dims)
-    A = A / np.abs(A).max(axis=2)[:, :, None]
-    _, _, vh = np.linalg.svd(A)
-    return vh[:, -1, :].conj()
-
-
 def evaluate(basis: Basis, coef: Array, xhat: NDArray[np.float64], order: int) -> Array:
     """``d^order w̃/dx̂^order`` at x̂ for each coefficient row; shape (N, X)."""
     vals = basis.values(xhat, order)

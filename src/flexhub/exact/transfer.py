@@ -11,7 +11,9 @@ is fixed by five linear conditions: two at the root, two at the tip, one for the
   product form whose every term has degree ≤ 1 in cosh/sinh and in cos/sin. Multiplying
   numerator and denominator by ``4e^{−λ}e^{iλ}`` (λ in the sector 0 ≤ arg λ ≤ π/4) makes
   every term bounded, so the plain cosh/sinh form's overflow near |σL| ≈ 710 and its
-  catastrophic cancellation never occur. About 60 flops and three exponentials per point.
+  catastrophic cancellation never occur. On s = jω, λ is real and the real forms (times
+  2e^{−λ}) cost three transcendental functions and ~40 flops a point, evaluated in
+  cache-sized chunks; elsewhere the complex forms cost about twice that.
 * **Deflection, slope, bending moment.** For |λ| > 1.5 the 5×5 system is solved in the
   exponential basis ``e^{−λx̂}, e^{−λ(1−x̂)}, e^{iλx̂}, e^{iλ(1−x̂)}`` (each of modulus ≤ 1 on
   [0, 1]), one batched LAPACK solve per frequency, then evaluated at every x.

@@ -67,11 +67,10 @@ def bode_plot(
             if w.min() <= wk <= w.max():
                 ax_m.axvline(wk, color="0.6", lw=0.6, ls="-", zorder=0)
         unit = units[j] if j < len(units) else ""
-        ax_m.set_ylabel(f"|{responses[0].output}| (dB re 1 {unit})".replace(" re 1 )", ")"))
+        ax_m.set_ylabel(f"magnitude (dB re 1 {unit})" if unit else "magnitude (dB)")
         ax_p.set_ylabel("phase (deg)")
         ax_p.set_xlabel("ω (rad/s)")
-        if j < len(titles):
-            ax_m.set_title(titles[j])
+        ax_m.set_title(titles[j] if j < len(titles) else responses[0].output)
         ax_m.grid(True, which="both", alpha=0.3)
         ax_p.grid(True, which="both", alpha=0.3)
         ax_m.legend(fontsize=8, loc="best")
