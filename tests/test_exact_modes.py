@@ -155,6 +155,37 @@ def test_modal_expansion_converges_to_closed_form():
     assert errs[True][-1] < 1e-11
 
 
+@pytest.mark.parametrize("output", ["hub", "tip", "slope@1.5", "moment@0"])
+def test_residues_are_the_limits_of_the_closed_form(output):
+    # r_k = lim (s² + ω_k²) G(s) as s → jω_k, from the closed form (an independent route)
+    m = ExactModel()
+    mm = m.modal_model(5)
+    res = mm.residues(output)
+    assert res[0] == pytest.approx(
+        1 / m.system.total_inertia if output == "hub" else 0.0, abs=1e-15
+    )
+    for k, wk in enumerate(mm.omega, start=1):
+
+        def near(d, wk=wk):
+            # symmetric about the pole: the O(δ) term of (s² + ω²)G cancels, O(δ²) is left
+            pts = (1j * wk * (1 + d), 1j * wk * (1 - d))
+            return np.mean([((s**2 + wk**2) * m.transfer(s, output)).real for s in pts])
+
+        lim = (4 * near(1e-4) - near(2e-4)) / 3  # Richardson: removes the O(δ²) term
+        assert res[k] == pytest.approx(lim, rel=1e-9, abs=1e-12 * abs(res).max())
+
+
+def test_frequency_response_to_control_frd():
+    control = pytest.importorskip("control")
+    m = ExactModel()
+    w = np.geomspace(1, 100, 50)
+    fr = m.frequency_response(w, "tip")
+    frd = fr.to_control()
+    assert isinstance(frd, control.FrequencyResponseData)
+    np.testing.assert_allclose(np.asarray(frd.complex).reshape(-1), fr.response, rtol=1e-14)
+    np.testing.assert_allclose(fr.frequency, w / (2 * np.pi))
+
+
 def test_reduced_state_space_and_python_control():
     control = pytest.importorskip("control")
     m = ExactModel()

@@ -148,6 +148,17 @@ class ModalModel(Model):
             d = float(np.real(self._static(output.kind, x)))
         return row, d
 
+    def residues(self, output: str | Output = "hub") -> NDArray[np.float64]:
+        """Modal residues ``c_k b_k`` of one output, rigid-body mode first.
+
+        ``G(s) = r₀/s² + Σ_k r_k / (s² + 2ζω_k s + ω_k²)`` (+ static correction), with
+        ``b_k = θ_k`` the modal input of the hub torque and ``c_k`` the output of mode k.
+        """
+        out = Output.parse(output, self.system)
+        row, _ = self.output_row(out)
+        b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
+        return row * b
+
     def state_space(
         self, outputs: tuple[str | Output, ...] = ("hub",), damping: float | None = None
     ) -> StateSpaceModel:
