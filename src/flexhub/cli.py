@@ -16,7 +16,7 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -88,28 +88,23 @@ def _positive_float(text: str) -> float:
     return v
 
 
-def _int_list(text: str) -> list[int]:
-    try:
-        vals = [int(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a comma-separated list of integers"
-        ) from None
-    if not vals or min(vals) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: sizes must be integers >= 1")
-    return vals
+def _number_list(kind: Callable[[str], Any], valid: Callable[[Any], bool], limit: str) -> Any:
+    """An argparse type: a comma-separated list of ``kind`` values, each ``valid``."""
+
+    def parse(text: str) -> list[Any]:
+        try:
+            vals = [kind(t) for t in text.split(",") if t.strip()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a list of {limit}") from None
+        if not vals or not all(valid(v) for v in vals):
+            raise argparse.ArgumentTypeError(f"{text!r}: the values must be {limit}")
+        return vals
+
+    return parse
 
 
-def _float_list(text: str) -> list[float]:
-    try:
-        vals = [float(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a comma-separated list of numbers"
-        ) from None
-    if not vals or not all(np.isfinite(v) and v >= 0 for v in vals):
-        raise argparse.ArgumentTypeError(f"{text!r}: frequencies must be numbers >= 0 (rad/s)")
-    return vals
+_int_list = _number_list(int, lambda v: v >= 1, "integers >= 1")
+_float_list = _number_list(float, lambda v: np.isfinite(v) and v >= 0, "numbers >= 0 (rad/s)")
 
 
 # --------------------------------------------------------------------------- commands
