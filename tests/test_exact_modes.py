@@ -228,3 +228,25 @@ def test_property_count_certifies_every_root(system, hub):
     n = np.arange(40)
     np.testing.assert_array_equal(m.mode_count(w * (1 - 1e-10), hub=hub), n)
     np.testing.assert_array_equal(m.mode_count(w * (1 + 1e-10), hub=hub), n + 1)
+
+
+def test_high_mode_shapes_are_orthonormal():
+    system = HubBeam.paper()
+    L, r = system.length, system.hub_radius
+    xg, wg = np.polynomial.legendre.leggauss(1500)
+    x = np.concatenate([0.5 * L * (xg + 1), [L]])
+    wq = 0.5 * L * wg
+    ms = ExactModel(system).mode_shapes(100, x)
+    sel = slice(94, 100)
+    th = ms.hub_angle[sel]
+    w = ms.deflection[sel] + (r + x)[None, :] * th[:, None]
+    w1 = ms.slope[sel, -1] + th
+    wl = w[:, -1]
+    wi = w[:, :-1]
+    mass = (
+        system.hub_inertia * np.outer(th, th)
+        + system.linear_density * (wi * wq) @ wi.T
+        + system.tip_mass * np.outer(wl, wl)
+        + system.tip_inertia * np.outer(w1, w1)
+    )
+    np.testing.assert_allclose(mass, np.eye(6), atol=1e-9)

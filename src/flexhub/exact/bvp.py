@@ -52,6 +52,23 @@ class ExpBasis:
         """Normalised ``order``-th derivative of each function at x̂; shape (N, X, 4)."""
         return exp_values(self.lam[:, None], xhat[None, :], order)
 
+    def gram(self) -> Array:
+        """``G[i, j] = ∫₀¹ φ_i φ_j dx̂`` in closed form (no conjugation), shape (N, 4, 4).
+
+        Each φ is ``exp(a + b x̂)``; a product integrates to ``(e^{A+B} − e^A)/B`` (``e^A`` for
+        B = 0). Both exponents have non-positive real part in the canonical sector, so
+        nothing overflows, and B is either 0 or of size |λ| > 1.5, so nothing cancels.
+        """
+        lam = self.lam[:, None]
+        zero = np.zeros_like(lam)
+        a = np.concatenate([zero, -lam, zero, 1j * lam], axis=1)
+        b = np.concatenate([-lam, lam, 1j * lam, -1j * lam], axis=1)
+        A = a[:, :, None] + a[:, None, :]
+        B = b[:, :, None] + b[:, None, :]
+        flat = B == 0
+        Bs = np.where(flat, 1.0, B)
+        return np.where(flat, np.exp(A), (np.exp(A + B) - np.exp(A)) / Bs)
+
 
 def exp_values(lam: Array, x: NDArray[np.float64], order: int) -> Array:
     """Exponential-basis functions (normalised derivative ``order``) at broadcast (λ, x̂)."""

@@ -157,30 +157,38 @@ def _exact_modes(system: HubBeam, n: int, hub: Hub) -> _Modes:
         A = A / np.abs(A).max(axis=2)[:, :, None]
         _, _, vh = np.linalg.svd(A)
         coef[idx] = vh[:, -1, :].conj()
+    # The null vector is real up to a complex phase: fix it from the largest of a few samples.
+    probe = _evaluate(lam, small, coef, np.linspace(0.0, 1.0, 17), 0)
+    ref = probe[np.arange(n), np.abs(probe).argmax(axis=1)]
+    coef = coef / (ref / np.abs(ref))[:, None]
     # Mass-normalise: I_hub θ² + ρ∫w² + m w(L)² + I_tip w'(L)² = 1 (w = L w̃, normalised units).
-    nq = 48 + 2 * int(np.ceil(lam.max()))
-    xq, wq = np.polynomial.legendre.leggauss(nq)
-    xq, wq = 0.5 * (xq + 1.0), 0.5 * wq
-    w = _evaluate(lam, small, coef, xq, 0)
-    # Fix the arbitrary complex phase so that the shape is real.
-    ref = np.abs(w).argmax(axis=1)
-    phase = w[np.arange(n), ref] / np.abs(w[np.arange(n), ref])
-    coef = coef / phase[:, None]
-    w = (w / phase[:, None]).real
+    # ∫w̃² is exact: a closed-form Gram matrix in the exponential basis, Gauss–Legendre (exact
+    # to rounding for these polynomial-like functions) in the Krylov basis of the low modes.
+    w2 = np.empty(n)
+    big = np.flatnonzero(~small)
+    if big.size:
+        c = coef[big, :4]
+        gram = bvp.ExpBasis(lam[big].astype(complex)).gram()
+        w2[big] = np.einsum("ni,nij,nj->n", c, gram, c).real
+    low = np.flatnonzero(small)
+    if low.size:
+        xq, wq = np.polynomial.legendre.leggauss(48)
+        wl = _evaluate(lam[low], small[low], coef[low], 0.5 * (xq + 1.0), 0).real
+        w2[low] = wl**2 @ (0.5 * wq)
     end = _evaluate(lam, small, coef, np.array([1.0]), 0)[:, 0].real
     end1 = _evaluate(lam, small, coef, np.array([1.0]), 1)[:, 0].real
     th = coef[:, 4].real
     L = system.length
     mass = (
         system.hub_inertia * th**2
-        + system.linear_density * L**3 * (w**2 @ wq)
+        + system.linear_density * L**3 * w2
         + system.tip_mass * L**2 * end**2
         + system.tip_inertia * end1**2
     )
-    sign = np.where(hub == "free", np.sign(th), 1.0)
-    sign = np.where(
-        (sign == 0) | (np.abs(th) < 1e-14 * np.abs(w).max(axis=1)), np.sign(end) + (end == 0), sign
-    )
+    # Sign convention: hub rotation positive; where there is none (clamped hub, or a mode
+    # that leaves the hub still), tip deflection positive.
+    still = np.abs(th) < 1e-14 * np.abs(probe).max(axis=1)
+    sign = np.where(still, np.where(end < 0, -1.0, 1.0), np.where(th < 0, -1.0, 1.0))
     coef = coef * (sign / np.sqrt(mass))[:, None]
     return _Modes(lam, coef, small)
 
