@@ -227,3 +227,30 @@ def test_paper_refuses_a_file_as_output(tmp_path):
     proc = run("paper", "--out", str(f), "--quiet", check=False)
     assert proc.returncode == 2 and f.read_text() == "keep"
     assert proc.stderr.count("\n") == 1
+
+
+def test_failed_report_write_changes_nothing(tmp_path, monkeypatch):
+    from flexhub import plotting
+    from flexhub.report import write
+    from flexhub.report.paper import compute
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "report.md").write_text("good report")
+    res = compute()
+    calls = []
+    real_save = plotting.save
+
+    def failing_save(fig, path):
+        calls.append(path)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        real_save(fig, path)
+
+    monkeypatch.setattr(plotting, "save", failing_save)
+    with pytest.raises(OSError):
+        write.write_report(res, out)
+    assert len(calls) == 3
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging folder left behind
+    assert [p.name for p in out.iterdir()] == ["report.md"]
+    assert (out / "report.md").read_text() == "good report"
