@@ -221,6 +221,14 @@ def test_paper_data_agree_with_the_library(paper_dir):
     assert f"{exact[0]:.6g}" in md and "does not hold" in md
 
 
+def test_paper_json_is_results_json(tmp_path):
+    proc = run("paper", "--out", str(tmp_path / "p"), "--quiet", "--json")
+    assert proc.stderr == ""
+    data = json.loads(proc.stdout)
+    assert data == json.loads((tmp_path / "p" / "results.json").read_text())
+    assert len(data["table2"]) == 6
+
+
 def test_paper_refuses_a_file_as_output(tmp_path):
     f = tmp_path / "x"
     f.write_text("keep")

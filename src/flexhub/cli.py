@@ -128,6 +128,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     res = compute(_system(args), progress=say)
     out = write_report(res, args.out, progress=say)
     say(f"done: {out / 'report.html'}")
+    if args.json:
+        print((out / "results.json").read_text(encoding="utf-8"), end="")
     return 0
 
 
@@ -260,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("paper", help="reproduce the seed's numerical example")
     sp.add_argument("--out", default="flexhub-paper", help="output folder (./flexhub-paper)")
     sp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sp.add_argument("--json", action="store_true", help="print results.json on stdout")
     sp.add_argument(
         "--system",
         metavar="FILE.toml",

@@ -174,11 +174,13 @@ class GSS:
     def eigen(self, s: complex) -> tuple[CArray, CArray, CArray]:
         """Eigenvalues (Eq. 16) and right/left eigenvectors with V_R exp(Dx) V_Lᴴ = exp(Qx).
 
-        The eigenvalues are σ·(1, i, −1, −i) with σ⁴ = −β; V_R is their Vandermonde matrix
-        and V_Lᴴ its inverse, ``(V_Lᴴ)[k, j] = λ_k^{−j}/4``.
+        The eigenvalues are Eq. 16's ``β^{1/4} (−1/√i, −√i, 1/√i, √i)``, the four roots of
+        λ⁴ = −β; V_R is their Vandermonde matrix and V_Lᴴ its inverse,
+        ``(V_Lᴴ)[k, j] = λ_k^{−j}/4`` (the roots differ by powers of i).
         """
-        sig = np.sqrt(np.sqrt(-complex(self.beta(s))))
-        lam = sig * np.array([1, 1j, -1, -1j])
+        b4 = np.sqrt(np.sqrt(complex(self.beta(s))))
+        ri = np.sqrt(1j)
+        lam = b4 * np.array([-1 / ri, -ri, 1 / ri, ri])
         vr = lam[None, :] ** np.arange(4)[:, None]
         vlh = lam[:, None] ** (-np.arange(4))[None, :] / 4.0
         return lam, vr, vlh.conj().T
