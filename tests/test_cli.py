@@ -219,6 +219,7 @@ def test_paper_data_agree_with_the_library(paper_dir):
     assert first["holds"] is False  # 20 assumed modes capture mode 1 to ~6e-6
     md = (paper_dir / "report.md").read_text()
     assert f"{exact[0]:.6g}" in md and "does not hold" in md
+    assert "this is not Table 1's system" not in md
 
 
 def test_paper_json_is_results_json(tmp_path):
@@ -227,6 +228,21 @@ def test_paper_json_is_results_json(tmp_path):
     data = json.loads(proc.stdout)
     assert data == json.loads((tmp_path / "p" / "results.json").read_text())
     assert len(data["table2"]) == 6
+
+
+def test_paper_on_another_system_says_so(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(
+        "hub_inertia = 5.0\nhub_radius = 0.3\nlength = 2.0\nlinear_density = 2.7\n"
+        "youngs_modulus = 70e9\narea_moment = 8.3e-10\ntip_mass = 0.5\n"
+    )
+    run("paper", "--system", str(f), "--out", str(tmp_path / "p"), "--quiet")
+    md = (tmp_path / "p" / "report.md").read_text()
+    assert "this is not Table 1's system" in md
+    table = json.loads((tmp_path / "p" / "table2.json").read_text())
+    np.testing.assert_allclose(
+        [r["exact"] for r in table], ExactModel(HubBeam.from_toml(f)).natural_frequencies(6)
+    )
 
 
 def test_paper_refuses_a_file_as_output(tmp_path):

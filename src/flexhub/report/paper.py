@@ -57,6 +57,11 @@ class PaperResults:
     fem_elements: int = FEM_ELEMENTS
     jw_omega: float = 0.0
 
+    @property
+    def is_seed_system(self) -> bool:
+        """Whether this is Table 1's system, to which the seed's printed values belong."""
+        return self.system == HubBeam.paper()
+
 
 def _band(
     lo: float, hi: float, resonances: NDArray[np.float64], n: int = 1500

@@ -109,8 +109,17 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
                 }.items()
             ],
         ),
-        ("h2", "What the seed claims, and what the verified model shows"),
     ]
+    if not res.is_seed_system:
+        blocks.append(
+            (
+                "p",
+                "**Note:** this is not Table 1's system. The seed's printed values "
+                "(Table 2) and the verdicts on its claims refer to Table 1's system "
+                "and are quoted here only for comparison.",
+            )
+        )
+    blocks.append(("h2", "What the seed claims, and what the verified model shows"))
     for c in res.claims:
         verdict = "holds" if c.holds else "does not hold"
         blocks.append(("p", f"**Claim** — “{c.quote}” — **{verdict}.** {c.evidence}"))
