@@ -211,3 +211,16 @@ def test_property_boundary_conditions(system, s):
     # hub: I_hub s² θ + r EI w'''(0) − EI w''(0) = 1
     hub = system.hub_inertia * s**2 * th + r * m.shear_force(s, 0.0) - m.bending_moment(s, 0.0)
     assert abs(hub - 1) < 1e-8
+
+
+def test_fields_on_an_exact_pole_are_complex_infinity(monkeypatch):
+    # An exactly singular 5×5 (s exactly on a pole) yields infinite coefficients; the fields
+    # must then be inf + 0j, not NaN, and raise no warning.
+    from flexhub.exact import bvp
+
+    m = ExactModel()
+    monkeypatch.setattr(bvp, "solve", lambda basis, *a: np.full((basis.lam.size, 5), np.inf + 0j))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for f in (m.deflection(100j, [1.0, 4.0]), m.slope(100j, 2.0), m.bending_moment(100j, 1.0)):
+            assert np.all(np.isinf(np.real(f))) and not np.isnan(f).any()

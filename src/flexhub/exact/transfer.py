@@ -177,12 +177,16 @@ class ExactModel(Model):
                 lam, flip = canonical_lambda(mu[idx])
                 coef = bvp.solve(bvp.ExpBasis(lam), lam**4, self._dims)
                 lp = lam[pos]
-                w = np.einsum("pj,pj->p", bvp.exp_values(lp, xs, order), coef[pos, :4])
-                if order:
-                    w *= lp**order
+                with np.errstate(invalid="ignore"):
+                    w = np.einsum("pj,pj->p", bvp.exp_values(lp, xs, order), coef[pos, :4])
+                    if order:
+                        w *= lp**order
                 theta = coef[pos, 4]
-                rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
-                f = w - rigid
+                with np.errstate(invalid="ignore"):
+                    rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
+                    f = w - rigid
+                # exactly on a pole the 5×5 is singular: complex infinity, not inf − inf
+                f = np.where(np.isfinite(coef[pos]).all(axis=1), f, complex(np.inf, 0.0))
                 out[sel] = np.where(flip[pos], f.conj(), f)
             else:
                 shat = np.asarray(sf[idx][pos] / self._wref, dtype=np.complex128)
@@ -214,17 +218,17 @@ class ExactModel(Model):
         return _safe_ratio(num, den)
 
     def deflection(self, s: ArrayLike, x: ArrayLike) -> Array:
-        return self._fields(s, x, 0) * (self._L**2 / self._EI)
+        return _scaled(self._fields(s, x, 0), self._L**2 / self._EI)
 
     def slope(self, s: ArrayLike, x: ArrayLike) -> Array:
-        return self._fields(s, x, 1) * (self._L / self._EI)
+        return _scaled(self._fields(s, x, 1), self._L / self._EI)
 
     def bending_moment(self, s: ArrayLike, x: ArrayLike) -> Array:
         return self._fields(s, x, 2)
 
     def shear_force(self, s: ArrayLike, x: ArrayLike) -> Array:
         """``EI w'''(x, s)/ū(s)``, the shear term of the tip condition (Eq. 7's sign)."""
-        return self._fields(s, x, 3) / self._L
+        return _scaled(self._fields(s, x, 3), 1.0 / self._L)
 
     # ------------------------------------------------------------------ modes
     def natural_frequencies(self, n: int | None = 10, hub: Hub = "free") -> NDArray[np.float64]:
@@ -277,6 +281,16 @@ class ExactModel(Model):
     ) -> StateSpaceModel:
         """Reduced-order state space from ``n_modes`` exact modes plus the rigid-body mode."""
         return self.modal_model(n_modes, damping, static_correction).state_space(outputs)
+
+
+def _scaled(z: Array, k: float) -> Array:
+    """``z·k`` that keeps complex infinity (inf + 0j) as it is, instead of inf + nan·j."""
+    inf = np.isinf(z)
+    if not inf.any():
+        return z * k
+    out = np.where(inf, z, 0.0)
+    out[~inf] = z[~inf] * k
+    return out
 
 
 def _real_on_axes(g: Array, mu: Array) -> Array:
