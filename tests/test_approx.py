@@ -84,6 +84,23 @@ def test_fem_convergence_rate_is_four_and_reaches_1e8():
     assert "mode 4" in table and "64" in table
 
 
+def test_sparse_eigen_solution_keeps_the_low_modes():
+    # Past DENSE_LIMIT DOFs frequencies come from sparse shift-invert Lanczos on the
+    # square-root pencil: same answer as the dense SVD, and no eps·E⁴ loss in mode 1.
+    system = HubBeam.paper()
+    fe = FiniteElementModel(system, 300)
+    for hub in ("free", "clamped"):
+        dense = fe.natural_frequencies(12, hub=hub)
+        sparse = fe._sparse_frequencies(12, hub)
+        np.testing.assert_allclose(sparse, dense, rtol=1e-11)
+    big = FiniteElementModel(system, 3000)
+    assert big.ndof > 1300
+    exact = ExactModel(system).natural_frequencies(8)
+    w = big.natural_frequencies(8)
+    # K-based shift-invert loses eps·E⁴ ≈ 2e-2 here; the square-root form keeps ~1e-10
+    np.testing.assert_allclose(w, exact, rtol=1e-9)
+
+
 def test_transfer_functions_approach_exact():
     system = HubBeam.paper()
     ex = ExactModel(system)

@@ -4,8 +4,10 @@ Transfer functions, mode shapes and state space come from the model's own eigenv
 (modal superposition of *all* its modes), which equals the linear solve of (K + s²M) q = B at
 every s but costs O(ndof) per point instead of O(ndof³). For very large models (more than
 ``DENSE_LIMIT`` DOFs) the transfer functions use a sparse LU solve per point and the
-frequencies a shift-invert Lanczos solve of the lowest modes, whose accuracy is limited to
-about eps·(ω_max/ω₁)² (≈ eps·E⁴ for beam elements) by the conditioning of K.
+frequencies a shift-invert Lanczos solve of the lowest modes in the same square-root form as the
+dense path (see :meth:`DiscreteModel._sparse_frequencies`), so fine meshes keep their low
+modes. The per-point solve of (K + s²M) does not have that protection: at low |s| on very fine
+meshes its relative accuracy is about eps·ω_max²/|s|².
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ class DiscreteModel(Model):
         return np.asarray(M), np.asarray(K)
 
     @abstractmethod
-    def strain_matrix(self) -> FArray:
-        """G with K = GᵀG: rows are √(EI w_q) w''(x_q) at quadrature points (dense)."""
+    def strain_matrix(self) -> FArray | sp.csr_matrix:
+        """G with K = GᵀG: rows are √(EI w_q) w''(x_q) at quadrature points."""
 
     @property
     def _shift(self) -> float:
@@ -74,6 +76,8 @@ class DiscreteModel(Model):
         """
         M, _ = self._dense()
         G = self.strain_matrix()
+        if sp.issparse(G):
+            G = G.toarray()  # type: ignore[union-attr]
         keep = slice(0, None) if hub == "free" else slice(1, None)
         M, G = M[keep, keep], G[:, keep]
         d = 1.0 / np.sqrt(np.diag(M))
@@ -111,18 +115,28 @@ class DiscreteModel(Model):
         return np.sqrt(np.maximum(vals, 0.0))
 
     def _sparse_frequencies(self, n: int, hub: Hub) -> FArray:
+        """The lowest n frequencies of a large model, in the square-root form, sparse.
+
+        With K = GᵀG the frequencies ω are the positive eigenvalues of the symmetric pencil
+        ``[[0, G], [Gᵀ, 0]] z = ω [[I, 0], [0, M]] z`` (the generalized SVD of G against M).
+        Shift-invert Lanczos about a point just below 0 then works with G, not with K, so the
+        lowest modes keep a relative accuracy near eps·ω_max/ω instead of eps·(ω_max/ω)².
+        """
         M = sp.csc_matrix(self.mass_matrix)
-        K = sp.csc_matrix(self.stiffness_matrix)
+        G = sp.csc_matrix(self.strain_matrix())
         if hub == "clamped":
-            M, K = M[1:, 1:], K[1:, 1:]
-        k = n + 1 if hub == "free" else n
-        # shift below zero so that K − σM is positive definite (the rigid mode is at 0)
-        sigma = -self._shift
-        vals = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", return_eigenvectors=False)
-        vals = np.sort(vals)
-        if hub == "free":
-            vals = vals[1:]
-        return np.sqrt(np.maximum(vals, 0.0))
+            M, G = M[1:, 1:], G[:, 1:]
+        m = G.shape[0]
+        H = sp.bmat([[None, G], [G.T, None]], format="csc")
+        B = sp.block_diag([sp.identity(m), M], format="csc")
+        # ±ω pair up about 0, with up to three zero eigenvalues (rigid mode, shape mismatch)
+        k = min(2 * n + 6, H.shape[0] - 2)
+        sigma = -1e-3 * self.system.frequency_scale
+        vals = spla.eigsh(H, k=k, M=B, sigma=sigma, which="LM", return_eigenvectors=False)
+        pos = np.sort(vals[vals > 1e-6 * self.system.frequency_scale])
+        if pos.size < n:  # pragma: no cover - would need a wider Lanczos window
+            raise RuntimeError("the sparse eigen-solution found fewer modes than asked for")
+        return pos[:n]
 
     # ------------------------------------------------------------------ modal form
     @cached_property

@@ -134,20 +134,22 @@ class FiniteElementModel(DiscreteModel):
             (np.concatenate(mv), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         )
 
-    def strain_matrix(self) -> FArray:
+    def strain_matrix(self) -> sp.csr_matrix:
         """√(EI h/2) ȳ''(ξ_g) at the two Gauss points of each element (exact for cubics)."""
         p = self.system
         E = self.n_elements
         h = p.length / E
-        G = np.zeros((2 * E, 2 * E + 1))
+        rows, cols, vals = [], [], []
         for k, xi in enumerate((0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))):
             b = np.array(
                 [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
             ) * np.sqrt(p.bending_stiffness * h / 2)
             for e in range(E):
                 dofs, live = self._dofs(e)
-                G[2 * e + k, dofs[live]] = b[live]
-        return G
+                rows += [2 * e + k] * int(live.sum())
+                cols += list(dofs[live])
+                vals += list(b[live])
+        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * E, 2 * E + 1))
 
     @property
     def mass_matrix(self) -> sp.csr_matrix:
