@@ -101,6 +101,22 @@ def test_sparse_eigen_solution_keeps_the_low_modes():
     np.testing.assert_allclose(w, exact, rtol=1e-9)
 
 
+def test_large_fe_transfer_functions_stay_accurate():
+    # Past DENSE_LIMIT the transfer functions are sparse solves in square-root form; the
+    # plain (K + s²M) solve would be off by percents at this mesh size.
+    system = HubBeam.paper()
+    fe = FiniteElementModel(system, 1000)
+    assert fe.ndof > 1300
+    ex = ExactModel(system)
+    s = np.array([1j, 5j, 50j, 2 + 3j])
+    np.testing.assert_allclose(fe.hub_angle(s), ex.hub_angle(s), rtol=1e-8)
+    np.testing.assert_allclose(fe.deflection(s, 4.0), ex.deflection(s, 4.0), rtol=1e-8)
+    np.testing.assert_allclose(
+        fe.deflection(0.0, [2.0, 4.0]), ex.deflection(0.0, [2.0, 4.0]), rtol=1e-8
+    )
+    assert np.isinf(fe.hub_angle(0.0))
+
+
 def test_transfer_functions_approach_exact():
     system = HubBeam.paper()
     ex = ExactModel(system)

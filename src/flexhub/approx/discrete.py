@@ -179,7 +179,13 @@ class DiscreteModel(Model):
         return self.modal._field(kind, s, x)
 
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
-        """Direct sparse solve of (K + s²M) q = e_θ per point."""
+        """Sparse solve of (K + s²M) q = e_θ per point, in square-root form.
+
+        With K = GᵀG and v = Gq the system is ``[[−I, G], [Gᵀ, s²M]] [v; q] = [0; e_θ]``.
+        Solving (K + s²M) directly would lose eps·ω_max²/|s|² (≈ 30/|s|² at E = 3000 on the
+        paper's system); the augmented form only loses about eps·ω_max/|s|. At s = 0 the
+        fields are the static limit, taken at |s| = 1e-7 ω_ref (error ~1e-14).
+        """
         sa = np.asarray(s, dtype=complex)
         if x is None:
             shape = sa.shape
@@ -193,15 +199,20 @@ class DiscreteModel(Model):
         sb = np.broadcast_to(sa, shape).reshape(-1)
         xf = xb.reshape(-1)
         M = sp.csc_matrix(self.mass_matrix, dtype=complex)
-        K = sp.csc_matrix(self.stiffness_matrix, dtype=complex)
-        b = np.zeros(self.ndof, dtype=complex)
-        b[0] = 1.0
+        G = sp.csc_matrix(self.strain_matrix(), dtype=complex)
+        m = G.shape[0]
+        eye = -sp.identity(m, dtype=complex, format="csc")
+        b = np.zeros(m + self.ndof, dtype=complex)
+        b[m] = 1.0
         out = np.empty(sb.size, dtype=complex)
         for i, si in enumerate(sb):
             if si == 0:
-                out[i] = complex(np.inf, 0.0) if kind == "hub_angle" else np.nan
-                continue
-            q = spla.spsolve(K + si**2 * M, b)
+                if kind == "hub_angle":
+                    out[i] = complex(np.inf, 0.0)
+                    continue
+                si = 1e-7j * self.system.frequency_scale  # the static limit
+            A = sp.bmat([[eye, G], [G.T, si**2 * M]], format="csc")
+            q = spla.spsolve(A, b)[m:]
             row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
             out[i] = row @ q
         return out.reshape(shape)
