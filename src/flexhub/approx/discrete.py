@@ -202,6 +202,8 @@ class DiscreteModel(Model):
         G = sp.csc_matrix(self.strain_matrix(), dtype=complex)
         m = G.shape[0]
         eye = -sp.identity(m, dtype=complex, format="csc")
+        A0 = sp.bmat([[eye, G], [G.T, None]], format="csc")
+        Mpad = sp.block_diag([sp.csc_matrix((m, m), dtype=complex), M], format="csc")
         b = np.zeros(m + self.ndof, dtype=complex)
         b[m] = 1.0
         out = np.empty(sb.size, dtype=complex)
@@ -211,8 +213,7 @@ class DiscreteModel(Model):
                     out[i] = complex(np.inf, 0.0)
                     continue
                 si = 1e-7j * self.system.frequency_scale  # the static limit
-            A = sp.bmat([[eye, G], [G.T, si**2 * M]], format="csc")
-            q = spla.spsolve(A, b)[m:]
+            q = spla.spsolve(A0 + si**2 * Mpad, b)[m:]
             row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
             out[i] = row @ q
         return out.reshape(shape)
