@@ -75,9 +75,11 @@ def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:
     arg λ < 0 we evaluate at conj(μ) and conjugate the answer. In the sector,
     |e^{−λ}| ≤ 1 and |e^{iλ}| ≤ 1, which is what the scaled formulas need.
     """
-    lam = np.sqrt(np.sqrt(mu))
-    flip = lam.imag < 0
-    return np.where(flip, lam.conj(), lam), flip
+    # Decide on the sign bit of Im μ, not of Im λ: then s and conj(s) always meet at the same
+    # canonical λ (even when Im μ is subnormal or a signed zero) and G(conj s) = conj G(s)
+    # holds bit for bit. With Im μ ≥ +0 both principal square roots keep 0 ≤ arg ≤ π/4.
+    flip = np.signbit(mu.imag)
+    return np.sqrt(np.sqrt(np.where(flip, mu.conj(), mu))), flip
 
 
 def _coefficients(
