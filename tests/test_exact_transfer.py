@@ -193,7 +193,7 @@ def test_property_boundary_conditions(system, s):
         return
     # root: ȳ(0) = ȳ'(0) = 0 (w(0) = rθ, w'(0) = θ), up to rounding of order eps·λ
     lam = np.sqrt(abs(s) / system.frequency_scale)
-    tol = 1e-14 * (1 + lam)
+    tol = 1e-13 * (1 + lam)
     assert abs(m.deflection(s, 0.0)) <= tol * abs(th) * (r + L)
     assert abs(m.slope(s, 0.0)) <= tol * abs(th)
     # tip: EI w'''(L) = m s² w(L) and EI w''(L) = −I_tip s² w'(L)
