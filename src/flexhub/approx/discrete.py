@@ -50,20 +50,9 @@ class DiscreteModel(Model):
     def ndof(self) -> int:
         return int(self.mass_matrix.shape[0])
 
-    def _dense(self) -> tuple[FArray, FArray]:
-        M, K = self.mass_matrix, self.stiffness_matrix
-        if sp.issparse(M):
-            return M.toarray(), K.toarray()  # type: ignore[union-attr]
-        return np.asarray(M), np.asarray(K)
-
     @abstractmethod
     def strain_matrix(self) -> FArray | sp.csr_matrix:
         """G with K = GᵀG: rows are √(EI w_q) w''(x_q) at quadrature points."""
-
-    @property
-    def _shift(self) -> float:
-        """σ = ω_ref², the scale of the lowest eigenvalues (shift for sparse solves)."""
-        return self.system.frequency_scale**2
 
     def _modes(self, hub: Hub) -> tuple[FArray, FArray]:
         """All eigenpairs (ω², mass-normalised modes), ascending; hub DOF kept, 0 if clamped.
@@ -74,7 +63,8 @@ class DiscreteModel(Model):
         textbook eigh(K, M) works with ω² and loses eps·(ω_max/ω₁)², which for beam elements
         grows like eps·E⁴ and ruins mode 1 beyond a few hundred elements.
         """
-        M, _ = self._dense()
+        M = self.mass_matrix
+        M = M.toarray() if sp.issparse(M) else np.asarray(M)  # type: ignore[union-attr]
         G = self.strain_matrix()
         if sp.issparse(G):
             G = G.toarray()  # type: ignore[union-attr]

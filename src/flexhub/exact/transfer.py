@@ -90,8 +90,13 @@ class ExactModel(Model):
         return -(z * z), huge
 
     # ------------------------------------------------------------------ small-|λ| pieces
-    def _small_tip(self, mu: Array) -> tuple[Array, Array, Array, Array]:
-        return small_tip(mu, self._dims)
+    def _hub_angle_axis(self, lam: NDArray[np.float64]) -> Array:
+        """θ̄/ū on s = jω from the real product forms; λ = √(|ω|/ω_ref) > 1.5, real."""
+        dcr, dfr = hub_ratio_real(lam, *self._dims)
+        g = np.zeros(lam.shape, dtype=complex)
+        scale = self._L / self._EI
+        g.real = np.divide(scale * dcr, dfr, out=np.full(lam.shape, np.inf), where=dfr != 0)
+        return g
 
     # ------------------------------------------------------------------ hub angle
     def hub_angle(self, s: ArrayLike) -> Array:
@@ -107,15 +112,10 @@ class ExactModel(Model):
     def _hub_angle_flat(self, sa: Array) -> Array:
         scale = self._L / self._EI
         if not sa.real.any():
-            # s = jω: λ = √(|ω|/ω_ref) is real and the real product forms are exact
+            # all on s = jω and above the series range: skip the masks (the common FRF case)
             lam = np.sqrt(np.abs(sa.imag) / self._wref)
             if lam.min() > SMALL_LAMBDA and lam.max() <= 1e30:
-                dcr, dfr = hub_ratio_real(lam, *self._dims)
-                g = np.empty(sa.shape, dtype=complex)
-                ok = dfr != 0
-                g.real = np.divide(scale * dcr, dfr, out=np.full(sa.shape, np.inf), where=ok)
-                g.imag = 0.0
-                return g
+                return self._hub_angle_axis(lam)
         mu, huge = self._mu_huge(sa)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
@@ -125,14 +125,10 @@ class ExactModel(Model):
         large &= ~axis
         if small.any():
             m = mu[small]
-            det, _, _, den = self._small_tip(m)
+            det, _, _, den = small_tip(m, self._dims)
             out[small] = _safe_ratio(scale * det, m * den)
         if axis.any():
-            lam_r = np.sqrt(np.sqrt(mu[axis].real))
-            dcr, dfr = hub_ratio_real(lam_r, *self._dims)
-            out[axis] = _safe_ratio(
-                np.asarray(scale * dcr, dtype=complex), np.asarray(dfr, dtype=complex)
-            )
+            out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
             lam, flip = canonical_lambda(mu[large])
             dc, df = characteristic_complex(lam, *self._dims)
@@ -201,7 +197,7 @@ class ExactModel(Model):
         return _real_on_axes(out, mu[inv]).reshape(shape)
 
     def _small_field(self, mu: Array, xs: NDArray[np.float64], order: int) -> Array:
-        det, nc, nd, den = self._small_tip(mu)
+        det, nc, nd, den = small_tip(mu, self._dims)
         r = self._dims[0]
         t = mu * xs**4
         g0, g1, g2, g3 = krylov(t)
