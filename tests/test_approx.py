@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 import strategies
 from flexhub import AssumedModesModel, ExactModel, FiniteElementModel, HubBeam
-from flexhub.analysis.convergence import convergence
 from flexhub.approx.assumed_modes import IllConditionedWarning
+from flexhub.studies.convergence import convergence
 from reference import SYSTEMS
 
 TABLE2 = np.array([5.531, 51.7566, 156.6555, 306.0268, 497.9744, 751.0886])
@@ -145,11 +145,11 @@ def test_state_space_agrees_with_own_transfer_functions(make):
     m = make(HubBeam.paper())
     ss = m.state_space(outputs=("hub", "tip", "slope@2", "moment@0.5"))
     s = np.array([2j, 60j, 3 + 10j])
-    h = ss(s)[:, :, 0]
-    np.testing.assert_allclose(h[:, 0], m.hub_angle(s), rtol=1e-9)
-    np.testing.assert_allclose(h[:, 1], m.deflection(s, 4.0), rtol=1e-9)
-    np.testing.assert_allclose(h[:, 2], m.slope(s, 2.0), rtol=1e-9)
-    np.testing.assert_allclose(h[:, 3], m.bending_moment(s, 0.5), rtol=1e-9)
+    h = ss(s)[:, 0, :]  # (outputs, inputs, points), as python-control
+    np.testing.assert_allclose(h[0], m.hub_angle(s), rtol=1e-9)
+    np.testing.assert_allclose(h[1], m.deflection(s, 4.0), rtol=1e-9)
+    np.testing.assert_allclose(h[2], m.slope(s, 2.0), rtol=1e-9)
+    np.testing.assert_allclose(h[3], m.bending_moment(s, 0.5), rtol=1e-9)
     sys = m.to_control(outputs=("hub",), damping=0.02)
     assert sys.nstates == 2 * m.ndof
 

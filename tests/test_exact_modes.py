@@ -183,7 +183,7 @@ def test_frequency_response_to_control_frd():
     frd = fr.to_control()
     assert isinstance(frd, control.FrequencyResponseData)
     np.testing.assert_allclose(np.asarray(frd.complex).reshape(-1), fr.response, rtol=1e-14)
-    np.testing.assert_allclose(fr.frequency, w / (2 * np.pi))
+    np.testing.assert_allclose(fr.frequency_hz, w / (2 * np.pi))
 
 
 def test_reduced_state_space_and_python_control():
@@ -192,14 +192,14 @@ def test_reduced_state_space_and_python_control():
     ss = m.state_space(outputs=("hub", "tip", "moment@0"), n_modes=6, damping=0.01)
     mm = m.modal_model(6, damping=0.01)
     s = np.array([3j, 50j])
-    h = ss(s)
-    np.testing.assert_allclose(h[:, 0, 0], mm.hub_angle(s), rtol=1e-10)
-    np.testing.assert_allclose(h[:, 1, 0], mm.deflection(s, 4.0), rtol=1e-10)
-    np.testing.assert_allclose(h[:, 2, 0], mm.bending_moment(s, 0.0), rtol=1e-10)
+    h = ss(s)  # (outputs, inputs, points), as python-control
+    np.testing.assert_allclose(h[0, 0], mm.hub_angle(s), rtol=1e-10)
+    np.testing.assert_allclose(h[1, 0], mm.deflection(s, 4.0), rtol=1e-10)
+    np.testing.assert_allclose(h[2, 0], mm.bending_moment(s, 0.0), rtol=1e-10)
     sys = ss.to_control()
     assert isinstance(sys, control.StateSpace)
     assert sys.ninputs == 1 and sys.noutputs == 3 and sys.nstates == 14
-    assert sys.output_labels[0].startswith("hub angle")
+    assert sys.output_labels == ["hub", "deflection@4", "moment@0"]  # parseable signal names
     np.testing.assert_allclose(sys(50j)[0, 0], mm.hub_angle(50j), rtol=1e-10)
     # damped poles are the exact natural frequencies
     poles = np.sort(np.abs(sys.poles()))[2:][::2]
@@ -213,7 +213,7 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match="hub must be 'free' or 'clamped'"):
         m.natural_frequencies(3, hub="pinned")
     with pytest.raises(ValueError, match="damping"):
-        m.state_space(damping=-0.1)
+        m.state_space(damping=-0.1, n_modes=3)
 
 
 systems = strategies.systems(wide=True)

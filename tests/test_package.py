@@ -52,4 +52,4 @@ def test_every_model_answers_the_same_questions():
         assert m.hub_angle(2j).shape == ()
         assert m.deflection(2j, [1.0, 4.0]).shape == (2,)
         assert m.frequency_response([1.0, 2.0], "tip").magnitude.shape == (2,)
-        assert m.state_space(("hub",)).A.shape[0] % 2 == 0
+        assert m.state_space(("hub",), n_modes=4).A.shape == (10, 10)

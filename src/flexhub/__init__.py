@@ -2,21 +2,31 @@
 
 A rigid hub turning about one axis, a flexible Euler–Bernoulli appendage and a tip mass with
 rotary inertia (Elgohary & Turner). Every model answers the same questions under the same names:
-``hub_angle(s)``, ``deflection(s, x)``, ``natural_frequencies(n, hub)``, ``state_space(...)``.
+``hub_angle(s)``, ``deflection(s, x)``, ``natural_frequencies(n, hub)``, ``state_space(...)``,
+``closed_loop(controller, sensor)``.
+
+The package is layered; imports point one way, down this list (a test pins it):
+
+1. :mod:`flexhub.system` — the physical model, :class:`HubBeam`;
+2. :mod:`flexhub.model` — the interface every model answers;
+3. :mod:`flexhub.lti` — linear-system building blocks (modal models, state space, responses);
+4. :mod:`flexhub.exact`, :mod:`flexhub.approx` — the exact model, and the approximations;
+5. :mod:`flexhub.feedback` — what acts on a model from outside (controllers, closed loops);
+6. :mod:`flexhub.studies` — studies across models (convergence);
+7. :mod:`flexhub.plotting`, :mod:`flexhub.report`, :mod:`flexhub.cli` — presentation.
 """
 
-from .analysis.convergence import ConvergenceResult, convergence
-from .analysis.frequency_response import FrequencyResponse
-from .analysis.modal import ModalModel
-from .analysis.statespace import StateSpaceModel
+from ._version import __version__
 from .approx.assumed_modes import AssumedModesModel
 from .approx.finite_elements import FiniteElementModel
 from .exact.gss import GSS
 from .exact.transfer import ExactModel
+from .lti.frequency_response import FrequencyResponse
+from .lti.modal import ModalModel
+from .lti.statespace import StateSpaceModel
 from .model import Model, ModeShapes, Output
+from .studies.convergence import ConvergenceResult, convergence
 from .system import HubBeam
-
-__version__ = "0.1.0"
 
 __all__ = [
     "GSS",

@@ -22,11 +22,14 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from . import __version__
-from .analysis.convergence import convergence, make_model
+from . import plotting
+from ._version import __version__
 from .approx.assumed_modes import IllConditionedWarning
 from .exact.transfer import ExactModel
 from .model import Model, Output
+from .report.paper import compute
+from .report.write import write_report
+from .studies.convergence import convergence, make_model
 from .system import HubBeam
 
 
@@ -54,14 +57,25 @@ def _model(system: HubBeam, method: str, size: int | None) -> Model:
 
 
 def _atomic_write(path: str | Path, text: str | None = None, data: bytes | None = None) -> None:
-    """Write to a temporary file beside ``path``, then rename it into place."""
+    """Write to a temporary file beside ``path``, then rename it into place.
+
+    The file gets the mode an ordinary ``open`` would give it: an existing file's own mode,
+    else 0666 less the user's umask (``mkstemp`` alone would make it 0600).
+    """
     p = Path(path)
     if p.parent and not p.parent.exists():
         raise UsageError(f"output folder {str(p.parent)!r} does not exist")
+    try:
+        mode = p.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent or ".")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data if data is not None else (text or "").encode("utf-8"))
+        os.chmod(tmp, mode)
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -108,14 +122,16 @@ _float_list = _number_list(float, lambda v: np.isfinite(v) and v >= 0, "numbers 
 
 
 # --------------------------------------------------------------------------- commands
-def cmd_paper(args: argparse.Namespace) -> int:
+def _need_matplotlib(what: str) -> None:
+    """Refuse with one line when the ``plot`` extra is missing."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise UsageError("flexhub paper needs matplotlib: pip install 'flexhub[plot]'") from None
-    from .report.paper import compute
-    from .report.write import write_report
+        raise UsageError(f"{what} needs matplotlib: pip install 'flexhub[plot]'") from None
 
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    _need_matplotlib("flexhub paper")
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise UsageError(f"--out {str(out_dir)!r} is a file: it must name a folder")
@@ -191,11 +207,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
     for r in rows:
         w.writerow({k: f"{v:.17g}" for k, v in r.items()})
     if args.plot:
-        try:
-            from . import plotting
-        except ImportError:
-            raise UsageError("--plot needs matplotlib: pip install 'flexhub[plot]'") from None
-
+        _need_matplotlib("--plot")
         unit = "" if out.kind == "bending_moment" else out.units
         fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [unit])[0]
         with tempfile.TemporaryDirectory() as tmp:
@@ -301,7 +313,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LIST",
         help="comma-separated frequencies in rad/s, instead of the range",
     )
-    sp.add_argument("--output", default="tip", help="hub, tip, x=VALUE, slope@X or moment@X (tip)")
+    sp.add_argument(
+        "--output",
+        default="tip",
+        help="hub, hub_rate, tip, x=VALUE, velocity@X, slope@X, moment@X or shear@X (tip)",
+    )
     sp.add_argument("--method", choices=methods, default="exact")
     sp.add_argument("--size", type=_positive_int, default=None)
     sp.add_argument("--csv", metavar="FILE", default=None, help="write the table as CSV")

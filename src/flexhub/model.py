@@ -4,6 +4,15 @@ A comparison of models is one loop::
 
     for model in (ExactModel(sys), AssumedModesModel(sys, 20), FiniteElementModel(sys, 40)):
         print(model.natural_frequencies(6), model.hub_angle(1j * 10.0))
+
+The input is always the hub torque ``u``. Outputs are named by :class:`Output` strings
+(``"hub"``, ``"hub_rate"``, ``"tip"``, ``"x=1.5"``, ``"velocity@L"``, ``"slope@2"``,
+``"moment@0"``, ``"shear@0"``, …). Frequencies ``s`` are complex, in rad/s.
+
+This module sits just above :mod:`flexhub.system`. Its methods that return objects built in
+higher layers (a :class:`~flexhub.FrequencyResponse`, a closed loop) import them inside the
+method: that breaks a real cycle (those layers subclass or take a :class:`Model`), as
+python-control's ``LTI.frequency_response`` does.
 """
 
 from __future__ import annotations
@@ -11,7 +20,7 @@ from __future__ import annotations
 import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -19,63 +28,114 @@ from numpy.typing import ArrayLike, NDArray
 from .system import HubBeam
 
 if TYPE_CHECKING:
-    from .analysis.frequency_response import FrequencyResponse
-    from .analysis.statespace import StateSpaceModel
+    from .feedback.closed_loop import ClosedLoop
+    from .feedback.controllers import ControllerLike
+    from .lti.frequency_response import FrequencyResponse
+    from .lti.statespace import StateSpaceModel
 
 Hub = Literal["free", "clamped"]
-OutputKind = Literal["hub_angle", "deflection", "slope", "bending_moment"]
+FieldKind = Literal["deflection", "slope", "bending_moment", "shear_force"]
+OutputKind = Literal["hub_angle", "deflection", "slope", "bending_moment", "shear_force"]
+FIELD_KINDS: tuple[FieldKind, ...] = ("deflection", "slope", "bending_moment", "shear_force")
 
-_UNITS = {
-    "hub_angle": "rad per unit torque",
-    "deflection": "length per unit torque",
-    "slope": "rad per unit torque",
-    "bending_moment": "moment per unit torque, dimensionless",
+# kind -> (spec prefix, symbol, name, units per unit torque; rate name, rate units)
+_KINDS: dict[str, tuple[str, str, str, str, str, str]] = {
+    "hub_angle": ("hub", "θ", "hub angle", "rad", "hub rate", "rad/s"),
+    "deflection": ("deflection", "ȳ", "deflection", "length", "velocity", "length/s"),
+    "slope": ("slope", "ȳ'", "slope", "rad", "slope rate", "rad/s"),
+    "bending_moment": ("moment", "M", "bending moment", "moment", "moment rate", "moment/s"),
+    "shear_force": ("shear", "V", "shear force", "force", "shear rate", "force/s"),
 }
+_PREFIX = {
+    "deflection": ("deflection", False),
+    "x": ("deflection", False),
+    "velocity": ("deflection", True),
+    "slope": ("slope", False),
+    "slope_rate": ("slope", True),
+    "moment": ("bending_moment", False),
+    "bending_moment": ("bending_moment", False),
+    "moment_rate": ("bending_moment", True),
+    "shear": ("shear_force", False),
+    "shear_force": ("shear_force", False),
+    "shear_rate": ("shear_force", True),
+}
+_GRAMMAR = (
+    "hub, hub_rate, tip, tip_velocity, x=X, deflection@X, velocity@X, slope@X, slope_rate@X, "
+    "moment@X, moment_rate@X, shear@X or shear_rate@X (X a number in [0, L] or L)"
+)
 
 
 @dataclass(frozen=True)
 class Output:
-    """One measured quantity: the hub angle, or the deflection, slope or bending moment at x.
+    """One measured quantity per unit hub torque.
 
-    ``Output.parse`` accepts ``"hub"``, ``"tip"`` (deflection at x = L), ``"x=1.5"``
-    (deflection at x), and ``"slope@x"``, ``"moment@x"``, ``"deflection@x"`` with x a number
-    or ``L``.
+    Parameters
+    ----------
+    kind
+        ``"hub_angle"`` or a beam field: ``"deflection"`` ȳ (relative to the rotating frame),
+        ``"slope"`` ȳ', ``"bending_moment"`` M = EI w'' or ``"shear_force"`` V = EI w'''.
+    x
+        Position along the beam (length unit), in [0, L]; ``None`` for the hub angle.
+    rate
+        The time derivative of the quantity (transfer function times s): hub rate, velocity.
+
+    Examples
+    --------
+    >>> from flexhub import HubBeam, Output
+    >>> Output.parse("velocity@L", HubBeam.paper())
+    Output(kind='deflection', x=4.0, rate=True)
+    >>> Output.parse("hub_rate", HubBeam.paper()).spec
+    'hub_rate'
     """
 
     kind: OutputKind
     x: float | None = None
+    rate: bool = False
 
     @classmethod
     def parse(cls, spec: str | Output, system: HubBeam) -> Output:
+        """An :class:`Output` from its string form (see the module docstring), validated.
+
+        Parameters
+        ----------
+        spec
+            The output's string form, or an :class:`Output` (then only validated).
+        system
+            The system whose length bounds ``x``.
+
+        Returns
+        -------
+        Output
+        """
         if isinstance(spec, Output):
             out = spec
+        elif not isinstance(spec, str):
+            raise ValueError(f"output {spec!r} is not understood: use {_GRAMMAR}")
         else:
             text = spec.strip().lower()
-            kinds: dict[str, OutputKind] = {
-                "deflection": "deflection",
-                "slope": "slope",
-                "moment": "bending_moment",
-                "bending_moment": "bending_moment",
-            }
             if text in ("hub", "hub_angle", "theta"):
                 return cls("hub_angle")
+            if text in ("hub_rate", "theta_dot"):
+                return cls("hub_angle", rate=True)
             if text == "tip":
                 return cls("deflection", system.length)
-            m = re.fullmatch(r"(?:x=|(deflection|slope|moment|bending_moment)@)(.+)", text)
-            if not m:
-                raise ValueError(
-                    f"output {spec!r} is not understood: use hub, tip, x=VALUE, "
-                    "deflection@X, slope@X or moment@X"
-                )
-            kind: OutputKind = kinds[m.group(1)] if m.group(1) else "deflection"
+            if text in ("tip_velocity", "tip_rate"):
+                return cls("deflection", system.length, rate=True)
+            m = re.fullmatch(r"(x=|[a-z_]+@)(.+)", text)
+            prefix = m.group(1).rstrip("=@") if m else ""
+            if not m or prefix not in _PREFIX:
+                raise ValueError(f"output {spec!r} is not understood: use {_GRAMMAR}")
+            kind, rate = _PREFIX[prefix]
             xs = m.group(2).strip()
             try:
                 x = system.length if xs == "l" else float(xs)
             except ValueError:
                 raise ValueError(f"output {spec!r}: position {xs!r} is not a number") from None
-            out = cls(kind, x)
+            out = cls(kind, x, rate)  # type: ignore[arg-type]
+        if out.kind not in _KINDS:
+            raise ValueError(f"output kind {out.kind!r} is not one of {', '.join(_KINDS)}")
         if out.kind != "hub_angle":
-            if out.x is None or not (0.0 <= out.x <= system.length) or not np.isfinite(out.x):
+            if out.x is None or not np.isfinite(out.x) or not (0.0 <= out.x <= system.length):
                 raise ValueError(
                     f"output position x = {out.x} is out of range: it must lie in "
                     f"[0, {system.length:g}] (the beam length)"
@@ -83,36 +143,99 @@ class Output:
         return out
 
     @property
-    def label(self) -> str:
+    def spec(self) -> str:
+        """The string form, which :meth:`parse` reads back."""
         if self.kind == "hub_angle":
-            return "hub angle θ/u"
-        names = {"deflection": "deflection y", "slope": "slope y'", "bending_moment": "moment M"}
-        return f"{names[self.kind]}(x={self.x:g})/u"
+            return "hub_rate" if self.rate else "hub"
+        base = {"deflection": "velocity" if self.rate else "deflection"}.get(self.kind)
+        if base is None:
+            base = _KINDS[self.kind][0] + ("_rate" if self.rate else "")
+        return f"{base}@{self.x:.17g}"
+
+    @property
+    def label(self) -> str:
+        """A display label, e.g. ``"deflection ȳ(x=4)/u"``."""
+        _, sym, name, _, rname, _ = _KINDS[self.kind]
+        sym = sym + "\u0307" if self.rate else sym  # combining dot: θ̇, ȳ̇
+        head = f"{rname if self.rate else name} {sym}"
+        if self.kind == "hub_angle":
+            return f"{head}/u"
+        return f"{head}(x={self.x:g})/u"
 
     @property
     def units(self) -> str:
-        return _UNITS[self.kind]
+        """Units of the transfer function, per unit hub torque."""
+        unit = _KINDS[self.kind][5 if self.rate else 3]
+        return f"{unit} per unit torque"
+
+    def of(self, model: Model, s: ArrayLike) -> NDArray[np.complex128]:
+        """This output's transfer function on ``model`` at complex ``s``."""
+        return model.transfer(s, self)
 
 
 def check_x(system: HubBeam, x: ArrayLike) -> NDArray[np.float64]:
-    xa = np.asarray(x, dtype=float)
+    """Positions as a float array, each in [0, L]; ``ValueError`` otherwise."""
+    try:
+        xa = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"x must be numbers in [0, {system.length:g}], got {x!r}") from None
     if not np.all(np.isfinite(xa)) or np.any(xa < 0) or np.any(xa > system.length):
         raise ValueError(f"x must lie in [0, {system.length:g}] (the beam length), got {x!r}")
     return xa
 
 
 def check_hub(hub: str) -> Hub:
+    """``"free"`` or ``"clamped"``; ``ValueError`` otherwise."""
     if hub not in ("free", "clamped"):
         raise ValueError(f"hub must be 'free' or 'clamped', got {hub!r}")
     return hub  # type: ignore[return-value]
+
+
+def check_count(n: Any, name: str = "n", available: int | None = None) -> int:
+    """A count ``n ≥ 1`` (and ``≤ available`` where given) as a Python int.
+
+    The one integer check of every model: bools, floats and strings are refused; numpy
+    integers are accepted.
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer):
+        raise ValueError(f"{name} = {n!r} is not allowed: it must be an integer >= 1")
+    if n < 1:
+        raise ValueError(f"{name} = {n!r} is out of range: it must be an integer >= 1")
+    if available is not None and n > available:
+        raise ValueError(
+            f"{name} = {n!r} is out of range: this model has {available} flexible modes"
+        )
+    return int(n)
+
+
+def check_damping(damping: Any) -> float:
+    """A modal damping ratio ζ ≥ 0 as a float; ``ValueError`` otherwise."""
+    try:
+        z = float(damping)
+    except (TypeError, ValueError):
+        raise ValueError(f"damping = {damping!r} is not a number: it must be >= 0") from None
+    if not (np.isfinite(z) and z >= 0):
+        raise ValueError(f"damping = {damping!r} is out of range: it must be >= 0")
+    return z
 
 
 @dataclass(frozen=True)
 class ModeShapes:
     """Mass-normalised mode shapes.
 
-    ``hub_angle[k]`` is the hub rotation of mode k (0 for a clamped hub) and
-    ``deflection[k, i]`` the beam deflection ȳ relative to the rotating frame at ``x[i]``.
+    Parameters
+    ----------
+    omega
+        Natural frequencies (rad/s), shape ``(n,)``.
+    x
+        Positions (length), shape ``(X,)``.
+    hub_angle
+        Hub rotation of each mode (rad), 0 for a clamped hub; ``(n,)``.
+    deflection, slope, curvature
+        ȳ (length), ȳ' (rad) and w'' (1/length) of each mode at each x; ``(n, X)``.
+
+    Notes
+    -----
     Normalisation: ``I_hub θ² + ∫ρ w² dx + m w(L)² + I_tip w'(L)² = 1`` with the absolute
     deflection ``w = ȳ + (r + x)θ``.
     """
@@ -126,63 +249,155 @@ class ModeShapes:
 
 
 class Model(ABC):
-    """A linear model of the hub–beam–tip system, input the hub torque u."""
+    """A linear model of the hub–beam–tip system, input the hub torque u.
+
+    Subclasses implement :meth:`hub_angle`, :meth:`field`, :meth:`natural_frequencies`,
+    :meth:`mode_shapes` and :meth:`state_space`; everything else is shared.
+    """
 
     system: HubBeam
 
     @property
     def name(self) -> str:
+        """A short display name of the model."""
         return type(self).__name__
 
     # --- transfer functions at complex s -------------------------------------------------
     @abstractmethod
     def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
-        """θ̄(s)/ū(s) at complex ``s`` (rad/s)."""
+        """θ̄(s)/ū(s) at complex ``s``.
+
+        Parameters
+        ----------
+        s
+            Laplace variable (rad/s), any complex array-like.
+
+        Returns
+        -------
+        ndarray of complex
+            rad per unit torque, shape of ``s``; complex infinity (inf + 0j) at a pole.
+        """
 
     @abstractmethod
+    def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        """A beam field per unit hub torque, broadcasting ``s`` and ``x``.
+
+        Parameters
+        ----------
+        kind
+            ``"deflection"`` ȳ (length), ``"slope"`` ȳ' (rad), ``"bending_moment"``
+            M = EI w'' (moment) or ``"shear_force"`` V = EI w''' (force), each per unit torque.
+        s
+            Laplace variable (rad/s), complex array-like.
+        x
+            Positions along the beam (length unit), in [0, L].
+        """
+
     def deflection(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        """ȳ(x, s)/ū(s): deflection relative to the rotating frame, broadcasting s and x."""
+        """ȳ(x, s)/ū(s): deflection relative to the rotating frame (length per unit torque)."""
+        return self.field("deflection", s, x)
 
-    @abstractmethod
     def slope(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        """ȳ'(x, s)/ū(s)."""
+        """ȳ'(x, s)/ū(s) (rad per unit torque)."""
+        return self.field("slope", s, x)
 
-    @abstractmethod
     def bending_moment(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        """M(x, s)/ū(s) with M = EI w''."""
+        """M(x, s)/ū(s) with M = EI w'' (moment per unit torque)."""
+        return self.field("bending_moment", s, x)
+
+    def shear_force(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        """V(x, s)/ū(s) with V = EI w''' (force per unit torque; Eq. 7's sign)."""
+        return self.field("shear_force", s, x)
 
     def transfer(self, s: ArrayLike, output: str | Output = "hub") -> NDArray[np.complex128]:
-        """The transfer function of one :class:`Output` at complex ``s``."""
+        """The transfer function of one :class:`Output` at complex ``s``.
+
+        Parameters
+        ----------
+        s
+            Laplace variable (rad/s), complex array-like.
+        output
+            An :class:`Output` or its string form (``"hub"``, ``"tip"``, ``"moment@0"``, …).
+
+        Returns
+        -------
+        ndarray of complex
+            Shape of ``s``, in the output's :attr:`Output.units`.
+        """
         out = Output.parse(output, self.system)
         if out.kind == "hub_angle":
-            return self.hub_angle(s)
-        func = {
-            "deflection": self.deflection,
-            "slope": self.slope,
-            "bending_moment": self.bending_moment,
-        }[out.kind]
-        return func(s, float(out.x))  # type: ignore[arg-type]
+            g = self.hub_angle(s)
+        else:
+            g = self.field(out.kind, s, float(out.x))  # type: ignore[arg-type]
+        if out.rate:
+            g = times_s(np.asarray(s, dtype=complex), g)
+        return g
 
     def frequency_response(
         self, omega: ArrayLike, output: str | Output = "hub"
     ) -> FrequencyResponse:
-        """The response on s = jω, as a :class:`~flexhub.FrequencyResponse` (ω in rad/s)."""
-        from .analysis.frequency_response import FrequencyResponse
+        """The response on s = jω, as a :class:`~flexhub.FrequencyResponse`.
+
+        Parameters
+        ----------
+        omega
+            Frequencies in rad/s, 1-D, finite and ≥ 0 (sorted on return).
+        output
+            An :class:`Output` or its string form.
+
+        Returns
+        -------
+        FrequencyResponse
+            Where the response is exactly real and negative (an undamped model), its phase
+            reads as the limit of vanishing damping (−180° rather than +180° below the first
+            mode), so undamped and lightly damped Bode plots overlay.
+        """
+        from .lti.frequency_response import FrequencyResponse
 
         w = np.asarray(omega, dtype=float)
-        if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0):
-            raise ValueError("omega must be a 1-D array of finite frequencies >= 0 (rad/s)")
+        if w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ValueError("omega must be a non-empty 1-D array of finite values >= 0 (rad/s)")
+        w = np.sort(w)
         out = Output.parse(output, self.system)
-        return FrequencyResponse(w, self.transfer(1j * w, out), out.label, self.name)
+        h = self.transfer(1j * w, out)
+        h = self._damping_limit_sign(w, h, out)
+        return FrequencyResponse(w, h, out.label, self.name, out.units, out.spec)
+
+    def _damping_limit_sign(
+        self, w: NDArray[np.float64], h: NDArray[np.complex128], out: Output
+    ) -> NDArray[np.complex128]:
+        """Give exactly-real negative values the sign of zero that vanishing damping gives.
+
+        With poles moved slightly left, G(jω) becomes G(ε + jω) ≈ G(jω) − jε dG/dω, so the
+        side of the negative real axis is the sign of −dG/dω. It is read off an evaluation
+        at s = jω + 1e-7 ω (the imaginary part is all that is used).
+        """
+        neg = (h.imag == 0) & (h.real < 0) & np.isfinite(h.real) & (w > 0)
+        if not neg.any():
+            return h
+        wn = w[neg]
+        probe = self.transfer(1j * wn + 1e-7 * wn, out)
+        h = h.copy()
+        h.imag[neg] = np.copysign(0.0, probe.imag)  # through .imag: a sum would lose −0.0
+        return h
 
     # --- modes ----------------------------------------------------------------------------
     @abstractmethod
     def natural_frequencies(self, n: int | None = None, hub: Hub = "free") -> NDArray[np.float64]:
-        """The first ``n`` flexible natural frequencies in rad/s, ascending, rigid mode excluded."""
+        """The first ``n`` flexible natural frequencies in rad/s, ascending, rigid mode excluded.
+
+        Parameters
+        ----------
+        n
+            How many; ``None`` means every mode the model holds (refused by the exact model,
+            which holds infinitely many).
+        hub
+            ``"free"`` (poles of θ/u) or ``"clamped"`` (the hub held fixed: zeros of θ/u).
+        """
 
     @abstractmethod
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
-        """The first ``n`` mass-normalised flexible mode shapes at positions ``x``."""
+        """The first ``n`` mass-normalised flexible mode shapes at positions ``x`` (length)."""
 
     # --- state space ---------------------------------------------------------------------
     @abstractmethod
@@ -190,11 +405,63 @@ class Model(ABC):
         self,
         outputs: tuple[str | Output, ...] = ("hub",),
         damping: float = 0.0,
+        n_modes: int | None = None,
     ) -> StateSpaceModel:
-        """A state-space realisation with plain A, B, C, D arrays."""
+        """A modal state-space realisation with plain A, B, C, D arrays and names.
+
+        Parameters
+        ----------
+        outputs
+            The outputs, as :class:`Output` or strings; rates (``"hub_rate"``,
+            ``"velocity@x"``) read the modal velocities.
+        damping
+            Modal damping ratio ζ ≥ 0 of every flexible mode.
+        n_modes
+            Flexible modes kept (the lowest); ``None`` keeps all the model has.
+        """
 
     def to_control(
-        self, outputs: tuple[str | Output, ...] = ("hub",), damping: float = 0.0
-    ) -> object:
-        """``control.StateSpace`` of :meth:`state_space` (needs ``flexhub[control]``)."""
-        return self.state_space(outputs=outputs, damping=damping).to_control()
+        self,
+        outputs: tuple[str | Output, ...] = ("hub",),
+        damping: float = 0.0,
+        n_modes: int | None = None,
+    ) -> Any:
+        """:meth:`state_space` as a ``control.StateSpace`` with input, output and state names.
+
+        Takes the same arguments as :meth:`state_space`; needs ``flexhub[control]``.
+        """
+        return self.state_space(outputs=outputs, damping=damping, n_modes=n_modes).to_control()
+
+    # --- feedback --------------------------------------------------------------------------
+    def closed_loop(self, controller: ControllerLike, sensor: Any = "hub") -> ClosedLoop:
+        """This model under feedback: ``u = C_r(s) r − C(s) y`` with ``y`` the sensor output.
+
+        Parameters
+        ----------
+        controller
+            :func:`~flexhub.PD`, :func:`~flexhub.PID`, :class:`~flexhub.Controller`, or a
+            python-control ``TransferFunction`` / ``StateSpace`` (SISO, or MISO over several
+            sensors).
+        sensor
+            The measured output(s), as :class:`Output` strings: one, or a tuple matching a
+            MISO controller's inputs.
+
+        Returns
+        -------
+        ClosedLoop
+            Poles (certified for the exact model), stability, margins, responses.
+        """
+        from .feedback.closed_loop import closed_loop
+
+        return closed_loop(self, controller, sensor)
+
+
+def times_s(s: NDArray[np.complex128], g: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``s·g`` broadcast, keeping complex infinity as inf + 0j (and s·inf at s = 0 as inf)."""
+    sb, gb = np.broadcast_arrays(s, g)
+    out = np.empty(sb.shape, dtype=complex)
+    inf = np.isinf(gb)
+    out[inf] = complex(np.inf, 0.0)
+    fin = ~inf
+    out[fin] = sb[fin] * gb[fin]
+    return out

@@ -67,6 +67,15 @@ class HubBeam:
         Rotary inertia ``I_tip`` of the tip body about its centre (mass·length²).
     name, units
         Free-text labels, used only for display.
+
+    Examples
+    --------
+    >>> from flexhub import HubBeam
+    >>> p = HubBeam.paper()                  # Table 1 of the seed, slug-ft-s (lbf)
+    >>> round(p.total_inertia, 6)            # J of Eq. 8
+    13.04805
+    >>> p.replace(tip_mass=0.0).tip_mass
+    0.0
     """
 
     hub_inertia: float

@@ -86,7 +86,9 @@ class AssumedModesModel(DiscreteModel):
             return a * np.sin(ax) + sgn * a * ax
         if order == 2:
             return a**2 * np.cos(ax) + sgn * a**2
-        raise ValueError("order must be 0, 1 or 2")
+        if order == 3:
+            return np.asarray(-(a**3) * np.sin(ax), dtype=float)
+        raise ValueError("order must be 0, 1, 2 or 3")
 
     def _assemble(self) -> None:
         p = self.system
@@ -140,8 +142,8 @@ class AssumedModesModel(DiscreteModel):
 
     def output_matrix(self, kind: str, x: FArray) -> FArray:
         x = np.asarray(x, dtype=float).reshape(-1)
-        order = {"deflection": 0, "slope": 1, "bending_moment": 2}[kind]
+        order = {"deflection": 0, "slope": 1, "bending_moment": 2, "shear_force": 3}[kind]
         rows = self.basis(x, order)
-        if kind == "bending_moment":
+        if order >= 2:
             rows = rows * self.system.bending_stiffness
         return np.hstack([np.zeros((x.size, 1)), rows])

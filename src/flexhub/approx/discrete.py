@@ -21,9 +21,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..analysis.modal import ModalModel
-from ..analysis.statespace import StateSpaceModel
-from ..model import Hub, Model, ModeShapes, Output, check_hub, check_x
+from ..lti.modal import ModalModel
+from ..lti.statespace import StateSpaceModel
+from ..model import (
+    FieldKind,
+    Hub,
+    Model,
+    ModeShapes,
+    Output,
+    check_count,
+    check_damping,
+    check_hub,
+    check_x,
+)
 
 DENSE_LIMIT = 1300
 FArray = NDArray[np.float64]
@@ -44,7 +54,7 @@ class DiscreteModel(Model):
 
     @abstractmethod
     def output_matrix(self, kind: str, x: FArray) -> FArray:
-        """Rows mapping the DOFs to ȳ, ȳ' or EI w'' at positions x; shape (len(x), ndof)."""
+        """Rows mapping the DOFs to ȳ, ȳ', EI w'' or EI w''' at positions x; (len(x), ndof)."""
 
     @property
     def ndof(self) -> int:
@@ -92,10 +102,7 @@ class DiscreteModel(Model):
         hub = check_hub(hub)
         ndof = self.ndof
         avail = ndof - 1  # free: less the rigid mode; clamped: less the hub DOF
-        if n is None:
-            n = avail
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= avail:
-            raise ValueError(f"n = {n!r} is out of range: this model has {avail} flexible modes")
+        n = avail if n is None else check_count(n, available=avail)
         if ndof > DENSE_LIMIT:
             return self._sparse_frequencies(int(n), hub)
         if hub == "free":
@@ -154,19 +161,10 @@ class DiscreteModel(Model):
             return self._solve(s, None, "hub_angle")
         return self.modal.hub_angle(s)
 
-    def deflection(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("deflection", s, x)
-
-    def slope(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("slope", s, x)
-
-    def bending_moment(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("bending_moment", s, x)
-
-    def _field(self, kind: str, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+    def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
         if self.ndof > DENSE_LIMIT:
             return self._solve(s, x, kind)
-        return self.modal._field(kind, s, x)
+        return self.modal.field(kind, s, x)
 
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
         """Sparse solve of (K + s²M) q = e_θ per point, in square-root form.
@@ -210,6 +208,7 @@ class DiscreteModel(Model):
 
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
         hub = check_hub(hub)
+        n = check_count(n, available=self.ndof - 1)
         xa = check_x(self.system, x).reshape(-1)
         if hub == "free":
             vals, vecs = self._eig
@@ -232,7 +231,20 @@ class DiscreteModel(Model):
         )
 
     def state_space(
-        self, outputs: tuple[str | Output, ...] = ("hub",), damping: float = 0.0
+        self,
+        outputs: tuple[str | Output, ...] = ("hub",),
+        damping: float = 0.0,
+        n_modes: int | None = None,
     ) -> StateSpaceModel:
-        """Modal state space of all the model's modes, with modal damping ζ."""
-        return self.modal.state_space(outputs, damping)
+        """Modal state space of the model's modes (all, or the lowest ``n_modes``).
+
+        Parameters
+        ----------
+        outputs
+            The outputs (:class:`~flexhub.Output` or strings).
+        damping
+            Modal damping ratio ζ ≥ 0 of every flexible mode.
+        n_modes
+            Flexible modes kept; ``None`` keeps every mode of the model (``ndof − 1``).
+        """
+        return self.modal.state_space(outputs, check_damping(damping), n_modes)

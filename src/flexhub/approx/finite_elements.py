@@ -26,6 +26,30 @@ from .discrete import DiscreteModel
 FArray = NDArray[np.float64]
 
 
+def hermite(xi: FArray, h: float, order: int) -> FArray:
+    """Hermite-cubic shape functions of an element of length h, or their x-derivatives.
+
+    ``N(ξ) = [1 − 3ξ² + 2ξ³, h(ξ − 2ξ² + ξ³), 3ξ² − 2ξ³, h(ξ³ − ξ²)]`` with ξ = (x − x_e)/h,
+    for the local DOFs (ȳ, ȳ', ȳ, ȳ') of the element's two nodes; ``order`` derivatives in x
+    (0 to 3). Shape ``xi.shape + (4,)``.
+    """
+    xi = np.asarray(xi, dtype=float)
+    one, zero = np.ones_like(xi), np.zeros_like(xi)
+    if order == 0:
+        n = [1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3]
+        n.append(h * (xi**3 - xi**2))
+    elif order == 1:
+        n = [(-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / h]
+        n.append(-2 * xi + 3 * xi**2)
+    elif order == 2:
+        n = [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
+    elif order == 3:
+        n = [12 * one / h**3, 6 * one / h**2, -12 * one / h**3, 6 * one / h**2]
+    else:
+        raise ValueError("order must be 0, 1, 2 or 3")
+    return np.stack([v + zero for v in n], axis=-1)
+
+
 def _element(h: float, ei: float, rho: float) -> tuple[FArray, FArray]:
     k = (
         ei
@@ -56,7 +80,15 @@ def _element(h: float, ei: float, rho: float) -> tuple[FArray, FArray]:
 
 
 class FiniteElementModel(DiscreteModel):
-    """Finite-element model with ``n_elements`` equal Hermite-cubic beam elements."""
+    """Finite-element model with ``n_elements`` equal Hermite-cubic beam elements.
+
+    Parameters
+    ----------
+    system
+        The physical system (default: the seed's Table 1).
+    n_elements
+        Number E of equal elements (1 ≤ E ≤ 10⁶); the model has 2E + 1 DOFs.
+    """
 
     def __init__(self, system: HubBeam | None = None, n_elements: int = 20) -> None:
         if isinstance(n_elements, bool) or not isinstance(n_elements, int | np.integer):
@@ -141,9 +173,7 @@ class FiniteElementModel(DiscreteModel):
         h = p.length / E
         rows, cols, vals = [], [], []
         for k, xi in enumerate((0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))):
-            b = np.array(
-                [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
-            ) * np.sqrt(p.bending_stiffness * h / 2)
+            b = hermite(np.asarray(xi), h, 2) * np.sqrt(p.bending_stiffness * h / 2)
             for e in range(E):
                 dofs, live = self._dofs(e)
                 rows += [2 * e + k] * int(live.sum())
@@ -166,33 +196,10 @@ class FiniteElementModel(DiscreteModel):
         h = p.length / E
         e = np.minimum((x / h).astype(int), E - 1)
         xi = x / h - e
-        if kind == "deflection":
-            N = np.stack(
-                [
-                    1 - 3 * xi**2 + 2 * xi**3,
-                    h * (xi - 2 * xi**2 + xi**3),
-                    3 * xi**2 - 2 * xi**3,
-                    h * (-(xi**2) + xi**3),
-                ],
-                axis=1,
-            )
-        elif kind == "slope":
-            N = np.stack(
-                [
-                    (-6 * xi + 6 * xi**2) / h,
-                    1 - 4 * xi + 3 * xi**2,
-                    (6 * xi - 6 * xi**2) / h,
-                    -2 * xi + 3 * xi**2,
-                ],
-                axis=1,
-            )
-        elif kind == "bending_moment":
-            N = p.bending_stiffness * np.stack(
-                [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h],
-                axis=1,
-            )
-        else:
+        order = {"deflection": 0, "slope": 1, "bending_moment": 2, "shear_force": 3}.get(kind)
+        if order is None:
             raise ValueError(f"unknown output kind {kind!r}")
+        N = hermite(xi, h, order) * (p.bending_stiffness if order >= 2 else 1.0)
         out = np.zeros((x.size, 2 * E + 1))
         for i in range(x.size):
             dofs, live = self._dofs(int(e[i]))

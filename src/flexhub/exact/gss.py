@@ -132,7 +132,16 @@ class PaperCheck:
 class GSS:
     """The paper's generalized state space of a :class:`~flexhub.HubBeam`, solved in closed form.
 
-    ``s`` is the Laplace variable in rad/s (any complex value); the paper's μ² is s².
+    Parameters
+    ----------
+    system
+        The physical system (default: the seed's Table 1).
+
+    Notes
+    -----
+    ``s`` is the Laplace variable in rad/s (any complex value); the paper's μ² is s². The
+    closed form cancels for |σ|L > 8 (see the module docstring); :class:`~flexhub.ExactModel`
+    is the production path.
     """
 
     def __init__(self, system: HubBeam | None = None) -> None:

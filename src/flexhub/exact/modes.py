@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..analysis.modal import ModalModel
+from ..lti.modal import ModalModel
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
 from . import bvp
@@ -205,7 +205,7 @@ def _evaluate(
 
 
 def _values(system: HubBeam, modes: _Modes, kind: str, x: FArray) -> FArray:
-    """Deflection ȳ, slope ȳ', or bending moment EI w'' of each mode at x (physical units)."""
+    """Deflection ȳ, slope ȳ', bending moment EI w'' or shear EI w''' of each mode at x."""
     L = system.length
     xhat = np.asarray(x, dtype=float).reshape(-1) / L
     th = modes.coef[:, 4].real[:, None]
@@ -217,6 +217,9 @@ def _values(system: HubBeam, modes: _Modes, kind: str, x: FArray) -> FArray:
     if kind == "bending_moment":
         w2 = _evaluate(modes.lam, modes.small, modes.coef, xhat, 2).real
         return system.bending_stiffness * w2 / L
+    if kind == "shear_force":
+        w3 = _evaluate(modes.lam, modes.small, modes.coef, xhat, 3).real
+        return system.bending_stiffness * w3 / L**2
     raise ValueError(f"unknown output kind {kind!r}")
 
 
@@ -260,11 +263,7 @@ def modal_data(model: Model, n: int, damping: float, static_correction: bool) ->
             if kind == "hub_angle":
                 return np.asarray(hub_corr)
             xa = np.asarray(x, dtype=float)
-            full = {
-                "deflection": model.deflection,
-                "slope": model.slope,
-                "bending_moment": model.bending_moment,
-            }[kind](0.0, xa).real
+            full = model.field(kind, 0.0, xa).real  # type: ignore[arg-type]
             kept = (theta[:, None] * values(kind, xa) / omega[:, None] ** 2).sum(axis=0)
             return full - kept.reshape(xa.shape)
 

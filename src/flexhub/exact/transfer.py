@@ -29,12 +29,24 @@ The functions have real coefficients, so G(conj s) = conj G(s) holds exactly.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..analysis.modal import ModalModel, inverse_square
-from ..analysis.statespace import StateSpaceModel
-from ..model import Hub, Model, ModeShapes, Output, check_hub, check_x
+from ..lti.modal import ModalModel, inverse_square
+from ..lti.statespace import StateSpaceModel
+from ..model import (
+    FieldKind,
+    Hub,
+    Model,
+    ModeShapes,
+    Output,
+    check_count,
+    check_damping,
+    check_hub,
+    check_x,
+)
 from ..system import HubBeam
 from . import bvp
 from .functions import (
@@ -46,6 +58,7 @@ from .functions import (
     krylov_h,
     small_tip,
 )
+from .modes import count_below, modal_data, mode_shapes, natural_lambdas
 
 Array = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
@@ -63,8 +76,28 @@ def _safe_ratio(num: Array, den: Array) -> Array:
 class ExactModel(Model):
     """The exact (infinite-dimensional) model of a :class:`~flexhub.HubBeam`.
 
+    Parameters
+    ----------
+    system
+        The physical system (default: the seed's Table 1).
+
+    Notes
+    -----
     Frequencies ``s`` are in rad/s (any complex array-like) and positions ``x`` in the
-    system's length unit, in [0, L]; they broadcast like numpy.
+    system's length unit, in [0, L]; they broadcast like numpy. The formulation is in the
+    module docstring; it implements the seed's Eqs. 8–11 and 30–33 (θ/u, ȳ/u) without
+    truncation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from flexhub import ExactModel
+    >>> model = ExactModel()
+    >>> g = model.hub_angle(1j * np.array([1.0, 10.0]))      # rad per lbf·ft
+    >>> g.shape, bool(np.all(g.real < 0))
+    ((2,), True)
+    >>> model.mode_count(100.0)                               # modes below 100 rad/s
+    2
     """
 
     def __init__(self, system: HubBeam | None = None) -> None:
@@ -139,25 +172,32 @@ class ExactModel(Model):
         return _real_on_axes(out, mu)
 
     # ------------------------------------------------------------------ fields
+    def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> Array:
+        order = _ORDER[kind]
+        f = self._fields(s, x, order)
+        # undo the normalisation: ȳ = L·f₀ (per ũ = uL/EI), ȳ' = f₁, M = f₂, V = f₃/L
+        scale = (self._L**2 / self._EI, self._L / self._EI, 1.0, 1.0 / self._L)[order]
+        return f if order == 2 else _scaled(f, scale)
+
     def _fields(self, s: ArrayLike, x: ArrayLike, order: int) -> Array:
         """Relative field ``d^order ȳ/dx̂^order`` per unit *normalised* torque ũ = uL/EI.
 
-        Returns ``ȳ/L`` for order 0, ``ȳ'`` for order 1, ``L w''`` for 2 and ``L² w'''`` for 3.
+        Returns ȳ/L for order 0, ȳ' for 1, L·w'' for 2 and L²·w''' for 3. Each frequency is
+        solved once and evaluated at every position it pairs with; the three regimes of |λ|
+        (series, exponential basis, hub only) are separate steps.
         """
         sa = np.asarray(s, dtype=complex)
         xhat = check_x(self.system, x) / self._L
         shape = np.broadcast_shapes(sa.shape, xhat.shape)
-        # Solve once per given frequency, then evaluate at every position it pairs with.
         sf = sa.reshape(-1)
         inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
         mu, huge = self._mu_huge(sf)
-        amu = np.abs(mu)
-        out = np.empty(inv.shape, dtype=complex)
-        small = amu <= SMALL_LAMBDA**4
+        small = np.abs(mu) <= SMALL_LAMBDA**4
         large = ~(small | huge)
-        rhat = self._dims[0]
-        for mask, kind in ((small, "small"), (large, "large"), (huge, "huge")):
+        out = np.empty(inv.shape, dtype=complex)
+        steps = ((small, self._small_field), (large, self._large_field), (huge, self._huge_field))
+        for mask, step in steps:
             if not mask.any():
                 continue
             idx = np.flatnonzero(mask)
@@ -165,39 +205,15 @@ class ExactModel(Model):
             # position of each selected point's frequency within idx
             where = np.full(sf.size, -1)
             where[idx] = np.arange(idx.size)
-            pos = where[inv[sel]]
-            xs = xb[sel]
-            if kind == "small":
-                out[sel] = self._small_field(mu[idx][pos], xs, order)
-            elif kind == "large":
-                lam, flip = canonical_lambda(mu[idx])
-                coef = bvp.solve(bvp.ExpBasis(lam), lam**4, self._dims)
-                lp = lam[pos]
-                with np.errstate(invalid="ignore"):
-                    w = np.einsum("pj,pj->p", bvp.exp_values(lp, xs, order), coef[pos, :4])
-                    if order:
-                        w *= lp**order
-                theta = coef[pos, 4]
-                with np.errstate(invalid="ignore"):
-                    rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
-                    f = w - rigid
-                # exactly on a pole the 5×5 is singular: complex infinity, not inf − inf
-                f = np.where(np.isfinite(coef[pos]).all(axis=1), f, complex(np.inf, 0.0))
-                out[sel] = np.where(flip[pos], f.conj(), f)
-            else:
-                shat = np.asarray(sf[idx][pos] / self._wref, dtype=np.complex128)
-                th = inverse_square(shat) / self._dims[3]
-                interior = xs > 0
-                if order == 0:
-                    out[sel] = np.where(interior, -(rhat + xs) * th, 0.0)
-                elif order == 1:
-                    out[sel] = np.where(interior, -th, 0.0)
-                else:
-                    out[sel] = 0.0
+            out[sel] = step(sf[idx], mu[idx], where[inv[sel]], xb[sel], order)
         return _real_on_axes(out, mu[inv]).reshape(shape)
 
-    def _small_field(self, mu: Array, xs: NDArray[np.float64], order: int) -> Array:
-        det, nc, nd, den = small_tip(mu, self._dims)
+    def _small_field(
+        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+    ) -> Array:
+        """|λ| ≤ 1.5: Krylov power series, with the rigid part (r + x)θ and μ taken out."""
+        det, nc, nd, den = (v[pos] for v in small_tip(mu, self._dims))
+        mu = mu[pos]
         r = self._dims[0]
         t = mu * xs**4
         g0, g1, g2, g3 = krylov(t)
@@ -213,47 +229,92 @@ class ExactModel(Model):
             num = det * (r * xs * g1 + xs**2 * g2) + nc * mu * xs**3 * g3 + nd * g0
         return _safe_ratio(num, den)
 
-    def deflection(self, s: ArrayLike, x: ArrayLike) -> Array:
-        return _scaled(self._fields(s, x, 0), self._L**2 / self._EI)
+    def _large_field(
+        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+    ) -> Array:
+        """|λ| > 1.5: one 5×5 solve per frequency in the exponential basis, then every x."""
+        lam, flip = canonical_lambda(mu)
+        coef = bvp.solve(bvp.ExpBasis(lam), lam**4, self._dims)
+        lp = lam[pos]
+        with np.errstate(invalid="ignore"):
+            w = np.einsum("pj,pj->p", bvp.exp_values(lp, xs, order), coef[pos, :4])
+            if order:
+                w *= lp**order
+        theta = coef[pos, 4]
+        rhat = self._dims[0]
+        with np.errstate(invalid="ignore"):
+            rigid = (rhat + xs) * theta if order == 0 else (theta if order == 1 else 0.0)
+            f = w - rigid
+        # exactly on a pole the 5×5 is singular: complex infinity, not inf − inf
+        f = np.where(np.isfinite(coef[pos]).all(axis=1), f, complex(np.inf, 0.0))
+        return np.where(flip[pos], f.conj(), f)
 
-    def slope(self, s: ArrayLike, x: ArrayLike) -> Array:
-        return _scaled(self._fields(s, x, 1), self._L / self._EI)
-
-    def bending_moment(self, s: ArrayLike, x: ArrayLike) -> Array:
-        return self._fields(s, x, 2)
-
-    def shear_force(self, s: ArrayLike, x: ArrayLike) -> Array:
-        """``EI w'''(x, s)/ū(s)``, the shear term of the tip condition (Eq. 7's sign)."""
-        return _scaled(self._fields(s, x, 3), 1.0 / self._L)
+    def _huge_field(
+        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+    ) -> Array:
+        """|λ| > 10³⁰: the beam no longer moves; the frame turns with θ = 1/(I_hub s²)."""
+        rhat = self._dims[0]
+        shat = np.asarray(s[pos] / self._wref, dtype=np.complex128)
+        th = inverse_square(shat) / self._dims[3]
+        interior = xs > 0
+        if order == 0:
+            return np.where(interior, -(rhat + xs) * th, 0.0)
+        if order == 1:
+            return np.where(interior, -th, 0.0)
+        return np.zeros(xs.shape, dtype=complex)
 
     # ------------------------------------------------------------------ modes
     def natural_frequencies(self, n: int | None = 10, hub: Hub = "free") -> NDArray[np.float64]:
         """The first ``n`` exact natural frequencies (rad/s), certified by mode counting.
 
-        ``hub="free"`` gives the poles of θ/u, ``hub="clamped"`` its zeros (the hub held
-        fixed). See :mod:`flexhub.exact.modes`.
-        """
-        from .modes import natural_lambdas
+        Parameters
+        ----------
+        n
+            How many (≥ 1). ``None`` is refused: the exact model has infinitely many.
+        hub
+            ``"free"`` gives the poles of θ/u, ``"clamped"`` its zeros (the hub held fixed).
+            See :mod:`flexhub.exact.modes`.
 
+        Returns
+        -------
+        ndarray
+            rad/s, ascending, rigid-body mode excluded.
+
+        Examples
+        --------
+        >>> from flexhub import ExactModel
+        >>> ExactModel().natural_frequencies(3).round(4)
+        array([  5.5313,  51.7418, 155.9169])
+        """
         if n is None:
-            n = 10
-        lam = natural_lambdas(self._dims, _check_n(n), check_hub(hub))
+            raise ValueError("n = None: the exact model has infinitely many modes; give n >= 1")
+        lam = natural_lambdas(self._dims, check_count(n), check_hub(hub))
         return self._wref * lam**2
 
-    def mode_count(self, omega: ArrayLike, hub: Hub = "free") -> NDArray[np.int64]:
-        """How many flexible natural frequencies lie strictly below ω (Wittrick–Williams)."""
-        from .modes import count_below
+    def mode_count(self, omega: ArrayLike, hub: Hub = "free") -> Any:
+        """How many flexible natural frequencies lie strictly below ω (Wittrick–Williams).
 
+        Parameters
+        ----------
+        omega
+            Frequency or frequencies in rad/s, finite and ≥ 0.
+        hub
+            ``"free"`` or ``"clamped"``.
+
+        Returns
+        -------
+        int or ndarray of int
+            A Python int for a scalar ``omega``, else an int64 array of its shape.
+        """
         w = np.asarray(omega, dtype=float)
         if np.any(~np.isfinite(w)) or np.any(w < 0):
             raise ValueError("omega must be finite and >= 0 (rad/s)")
-        return count_below(self._dims, np.sqrt(w / self._wref), check_hub(hub))
+        c = count_below(self._dims, np.sqrt(w / self._wref), check_hub(hub))
+        return int(c) if np.ndim(omega) == 0 else c
 
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
-        from .modes import mode_shapes
-
         xa = check_x(self.system, x).reshape(-1)
-        return mode_shapes(self.system, _check_n(n), xa, check_hub(hub))
+        return mode_shapes(self.system, check_count(n), xa, check_hub(hub))
 
     # ------------------------------------------------------------------ modal models
     def modal_model(
@@ -261,22 +322,64 @@ class ExactModel(Model):
     ) -> ModalModel:
         """The exact modal expansion truncated to ``n`` flexible modes.
 
-        With ``static_correction`` the left-out modes' static contribution is added as a
-        constant, computed exactly from the closed form (Laurent coefficient at s = 0).
+        Parameters
+        ----------
+        n
+            Flexible modes kept (≥ 1).
+        damping
+            Modal damping ratio ζ ≥ 0 of every mode.
+        static_correction
+            Add the left-out modes' static contribution as a constant, computed exactly from
+            the closed form (Laurent coefficient at s = 0).
         """
-        from .modes import modal_data
-
-        return modal_data(self, _check_n(n), damping, static_correction)
+        return modal_data(self, check_count(n), check_damping(damping), static_correction)
 
     def state_space(
         self,
         outputs: tuple[str | Output, ...] = ("hub",),
         damping: float = 0.0,
-        n_modes: int = 10,
+        n_modes: int | None = None,
         static_correction: bool = False,
     ) -> StateSpaceModel:
-        """Reduced-order state space from ``n_modes`` exact modes plus the rigid-body mode."""
+        """Reduced-order state space from ``n_modes`` exact modes plus the rigid-body mode.
+
+        Parameters
+        ----------
+        outputs
+            The outputs (:class:`~flexhub.Output` or strings).
+        damping
+            Modal damping ratio ζ ≥ 0.
+        n_modes
+            Exact flexible modes kept; required (the exact model is infinite-dimensional).
+        static_correction
+            Add the left-out modes' static contribution as a feed-through D.
+
+        Examples
+        --------
+        >>> from flexhub import ExactModel
+        >>> ss = ExactModel().state_space(("hub", "tip"), n_modes=4)
+        >>> ss.A.shape, ss.outputs
+        ((10, 10), ('hub', 'deflection@4'))
+        """
+        if n_modes is None:
+            raise ValueError(
+                "n_modes = None: the exact model is infinite-dimensional; give the number of "
+                "modes to keep (n_modes >= 1)"
+            )
         return self.modal_model(n_modes, damping, static_correction).state_space(outputs)
+
+    def to_control(
+        self,
+        outputs: tuple[str | Output, ...] = ("hub",),
+        damping: float = 0.0,
+        n_modes: int | None = None,
+        static_correction: bool = False,
+    ) -> Any:
+        """:meth:`state_space` as a ``control.StateSpace``: same arguments, ``n_modes`` required."""
+        return self.state_space(outputs, damping, n_modes, static_correction).to_control()
+
+
+_ORDER: dict[str, int] = {"deflection": 0, "slope": 1, "bending_moment": 2, "shear_force": 3}
 
 
 def _scaled(z: Array, k: float) -> Array:
@@ -292,9 +395,3 @@ def _scaled(z: Array, k: float) -> Array:
 def _real_on_axes(g: Array, mu: Array) -> Array:
     """On real μ (s real or on the jω axis) the exact answer is real: drop rounding noise."""
     return np.where(mu.imag == 0, g.real + 0j, g)
-
-
-def _check_n(n: int) -> int:
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"n = {n!r} is out of range: it must be an integer >= 1")
-    return int(n)

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.convergence import METHODS, ConvergenceResult
-from ..analysis.frequency_response import FrequencyResponse
 from ..exact.gss import PaperCheck
+from ..lti.frequency_response import FrequencyResponse
+from ..studies.convergence import METHODS, ConvergenceResult
 
 _STYLES = {
     "exact": {"color": "k", "lw": 1.8, "ls": "-"},
@@ -22,14 +22,18 @@ _STYLES = {
 }
 
 
-def _figure(nrows: int, ncols: int, **kw: Any) -> tuple[Any, Any]:
-    import matplotlib
+def _figure(nrows: int, ncols: int, axes: Any = None, **kw: Any) -> tuple[Any, Any]:
+    """A new figure with an (nrows, ncols) array of axes, or the figure of the given axes.
 
-    matplotlib.use("Agg")
+    The backend is the user's: this library never calls ``matplotlib.use``.
+    """
+    if axes is not None:
+        ax = np.asarray(axes, dtype=object).reshape(nrows, ncols)
+        return ax[0, 0].figure, ax
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, squeeze=False, **kw)
-    return fig, axes
+    fig, ax = plt.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, ax
 
 
 def _style(name: str) -> dict[str, Any]:
@@ -45,28 +49,47 @@ def bode_plot(
     units: Sequence[str] = (),
     suptitle: str = "",
     markers: Sequence[float] = (),
+    axes: Any = None,
+    **line_kw: Any,
 ) -> tuple[Any, Any, list[Any]]:
     """Magnitude (dB) and phase (deg) against ω (rad/s), one column per output.
 
-    ``markers`` (rad/s) are drawn as faint vertical lines, e.g. the exact natural frequencies.
+    Parameters
+    ----------
+    columns
+        One list of :class:`~flexhub.FrequencyResponse` per column (output).
+    titles, units
+        Column titles and the units of each column's response (for the dB label).
+    suptitle
+        Figure title.
+    markers
+        Frequencies (rad/s) drawn as faint vertical lines, e.g. the exact natural frequencies.
+    axes
+        A (2, ncols) array of axes to draw on; ``None`` makes a new figure.
+    **line_kw
+        Passed to every ``Axes.plot`` call (after each model's default style).
+
+    Returns
+    -------
+    figure, axes, lines
     """
-    fig, axes = _figure(2, len(columns), figsize=(6.2 * len(columns), 6.4), sharex="col")
+    fig, axes = _figure(2, len(columns), axes, figsize=(6.2 * len(columns), 6.4), sharex="col")
     lines = []
     for j, responses in enumerate(columns):
         ax_m, ax_p = axes[0, j], axes[1, j]
         w = responses[0].omega
         logx = w.min() > 0 and w.max() / w.min() > 3.0  # narrow bands read better linear
         for fr in responses:
-            st = _style(fr.model)
-            lines += ax_m.plot(fr.omega, fr.magnitude_db, label=fr.model, **st)
-            lines += ax_p.plot(fr.omega, fr.phase_deg, label=fr.model, **st)
+            st = {**_style(fr.model), "label": fr.model, **line_kw}
+            lines += ax_m.plot(fr.omega, fr.magnitude_db, **st)
+            lines += ax_p.plot(fr.omega, fr.phase_unwrapped_deg, **st)
         if logx:
             ax_m.set_xscale("log")
             ax_p.set_xscale("log")
         for wk in markers:
             if w.min() <= wk <= w.max():
                 ax_m.axvline(wk, color="0.6", lw=0.6, ls="-", zorder=0)
-        unit = units[j] if j < len(units) else ""
+        unit = units[j] if j < len(units) else responses[0].units
         ax_m.set_ylabel(f"magnitude (dB re 1 {unit})" if unit else "magnitude (dB)")
         ax_p.set_ylabel("phase (deg)")
         ax_p.set_xlabel("ω (rad/s)")
@@ -81,10 +104,17 @@ def bode_plot(
 
 
 def z3_plot(
-    check: PaperCheck, seed: np.ndarray | None = None, title: str = "", length_unit: str = "ft"
+    check: PaperCheck,
+    seed: np.ndarray | None = None,
+    title: str = "",
+    length_unit: str = "ft",
+    ax: Any = None,
 ) -> tuple[Any, Any, list[Any]]:
-    """Fig. 2: z₃(x) from the GSS closed form and from RK45 (and the printed form)."""
-    fig, axes = _figure(1, 1, figsize=(6.4, 4.2))
+    """Fig. 2: z₃(x) from the GSS closed form and from RK45 (and the printed form).
+
+    ``ax``: the axes to draw on (``None``: a new figure). Returns ``(figure, axes, lines)``.
+    """
+    fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
     ax = axes[0, 0]
     lines = ax.plot(check.x, check.closed_form.real, "k-", lw=2, label="GSS closed form")
     lines += ax.plot(
@@ -113,10 +143,13 @@ def z3_plot(
 
 
 def error_plot(
-    checks: dict[str, PaperCheck], labels: dict[str, str], length_unit: str = "ft"
+    checks: dict[str, PaperCheck],
+    labels: dict[str, str],
+    length_unit: str = "ft",
+    ax: Any = None,
 ) -> tuple[Any, Any, list[Any]]:
-    """Fig. 3: |closed form − RK45| of z₃ along the beam, log scale."""
-    fig, axes = _figure(1, 1, figsize=(6.4, 4.2))
+    """Fig. 3: |closed form − RK45| of z₃ along the beam, log scale (``ax`` as z3_plot)."""
+    fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
     ax = axes[0, 0]
     lines = []
     for key, chk in checks.items():
@@ -132,10 +165,10 @@ def error_plot(
 
 
 def fundamental_plot(
-    data: dict[str, np.ndarray], omega: float, length_unit: str = "ft"
+    data: dict[str, np.ndarray], omega: float, length_unit: str = "ft", ax: Any = None
 ) -> tuple[Any, Any, list[Any]]:
     """The fundamental function f(x) on s = jω: expm, corrected form, printed form."""
-    fig, axes = _figure(1, 1, figsize=(6.4, 4.2))
+    fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
     ax = axes[0, 0]
     x = data["x"]
     lines = ax.plot(x, data["expm"], "k-", lw=2.5, label="expm(Qx)[0,0] (reference)")
@@ -153,10 +186,10 @@ def fundamental_plot(
 
 
 def convergence_plot(
-    results: Sequence[ConvergenceResult], size_labels: Sequence[str] = ()
+    results: Sequence[ConvergenceResult], size_labels: Sequence[str] = (), axes: Any = None
 ) -> tuple[Any, Any, list[Any]]:
     """Relative frequency error of each mode against model size, log–log, one panel a method."""
-    fig, axes = _figure(1, len(results), figsize=(6.0 * len(results), 4.4))
+    fig, axes = _figure(1, len(results), axes, figsize=(6.0 * len(results), 4.4))
     lines = []
     for j, res in enumerate(results):
         ax = axes[0, j]

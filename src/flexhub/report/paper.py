@@ -13,14 +13,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..analysis.convergence import ConvergenceResult, convergence
-from ..analysis.frequency_response import FrequencyResponse
 from ..approx.assumed_modes import AssumedModesModel, IllConditionedWarning
 from ..approx.finite_elements import FiniteElementModel
 from ..exact.gss import GSS, PaperCheck, fundamental_family, fundamental_seed
 from ..exact.transfer import ExactModel
+from ..lti.frequency_response import FrequencyResponse
+from ..studies.convergence import ConvergenceResult, convergence
 from ..system import HubBeam
 
 #: Table 2 of the seed: the first six flexible frequencies from 20 assumed modes (rad/s).
@@ -154,8 +155,6 @@ def compute(system: HubBeam | None = None, progress: Progress | None = None) -> 
 
 def _expm_f(beta: complex, x: NDArray[np.float64]) -> NDArray[np.float64]:
     """f(x) = exp(Qx)[0, 0] by scipy's expm: the independent reference for the fundamental."""
-    import scipy.linalg as sla
-
     Q = np.diag(np.ones(3, dtype=complex), 1)
     Q[3, 0] = -beta
     return np.array([sla.expm(Q * xi)[0, 0].real for xi in x])

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import plotting
+from .._version import __version__
 from .paper import SEED_N_MODES, PaperResults, Progress
 
 Block = tuple[Any, ...]
@@ -73,8 +74,6 @@ def write_report(res: PaperResults, out: str | Path, progress: Progress | None =
 
 
 def _write_all(res: PaperResults, d: Path) -> list[Block]:
-    from .. import plotting
-
     sysm = res.system
     lu = "ft" if "ft" in sysm.units else "length"
     tu = "lbf·ft" if "lbf" in sysm.units else "torque"
@@ -90,7 +89,7 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
             "table",
             ["parameter", "value"],
             [
-                [k, _fmt(v)]
+                [k, repr(float(v))]  # full precision: the shortest repr that round-trips
                 for k, v in {
                     **{
                         f: getattr(sysm, f)

@@ -7,7 +7,8 @@ With mass-normalised modes (hub rotation θ_k, deflection ȳ_k(x)) and the rigid
     ȳ(x)/ū = Σₖ θ_k ȳ_k(x) / (s² + 2ζω_k s + ω_k²)
 
 A truncated sum can carry a static correction: the missing modes' contribution at s = 0,
-added as a feed-through D.
+added as a feed-through D. Rate outputs (hub rate, velocity) read the modal velocities; they
+carry no static correction, which would be an improper term s·D.
 """
 
 from __future__ import annotations
@@ -17,7 +18,17 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..model import Hub, Model, ModeShapes, Output, check_hub, check_x
+from ..model import (
+    FieldKind,
+    Hub,
+    Model,
+    ModeShapes,
+    Output,
+    check_count,
+    check_damping,
+    check_hub,
+    check_x,
+)
 from ..system import HubBeam
 from .statespace import StateSpaceModel
 
@@ -44,16 +55,18 @@ class ModalModel(Model):
     omega
         Flexible natural frequencies (rad/s), ascending.
     theta
-        Hub rotation of each mass-normalised flexible mode.
+        Hub rotation of each mass-normalised flexible mode (rad per unit modal coordinate).
     mode_values
-        ``mode_values(kind, x)`` returns the deflection, slope or bending moment (EI w'') of each
-        mode at positions x, shape ``(n,) + x.shape``.
+        ``mode_values(kind, x)`` returns the deflection, slope, bending moment (EI w'') or
+        shear force (EI w''') of each mode at positions x, shape ``(n,) + x.shape``.
     rigid_inertia
-        Inertia J of the rigid-body mode (mass of the mode).
+        Inertia J of the rigid-body mode (mass·length²).
     damping
         Modal damping ratio ζ ≥ 0 applied to every flexible mode.
     static
         ``static(kind, x)``: the static correction for the modes left out, or None.
+    name
+        Display name.
     """
 
     def __init__(
@@ -67,14 +80,12 @@ class ModalModel(Model):
         static: Static | None = None,
         name: str = "modal",
     ) -> None:
-        if not (np.isfinite(damping) and damping >= 0):
-            raise ValueError(f"damping = {damping!r} is out of range: it must be >= 0")
         self.system = system
         self.omega = np.asarray(omega, dtype=float)
         self.theta = np.asarray(theta, dtype=float)
         self._values = mode_values
         self.rigid_inertia = float(rigid_inertia)
-        self.damping = float(damping)
+        self.damping = check_damping(damping)
         self._static = static
         self._name = name
 
@@ -94,7 +105,7 @@ class ModalModel(Model):
             out = out + self._static("hub_angle", None)
         return out
 
-    def _field(self, kind: str, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+    def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
         sa = np.asarray(s, dtype=complex)
         xa = check_x(self.system, x)
         shape = np.broadcast_shapes(sa.shape, xa.shape)
@@ -107,23 +118,25 @@ class ModalModel(Model):
             out = out + self._static(kind, xb)
         return out
 
-    def deflection(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("deflection", s, x)
-
-    def slope(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("slope", s, x)
-
-    def bending_moment(self, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        return self._field("bending_moment", s, x)
+    def _free_only(self, hub: str) -> None:
+        if check_hub(hub) != "free":
+            raise ValueError(
+                "a modal model is built from the free-hub modes and cannot answer "
+                "hub='clamped' (the clamped-hub frequencies are the zeros of its θ/u, not "
+                "modes it holds): ask the model it came from, e.g. "
+                "ExactModel.natural_frequencies(n, hub='clamped')"
+            )
 
     def natural_frequencies(self, n: int | None = None, hub: Hub = "free") -> NDArray[np.float64]:
-        if check_hub(hub) != "free":
-            raise ValueError("a modal model holds the free-hub modes only: use hub='free'")
-        return self.omega[:n].copy()
+        """The first ``n`` (``None``: all) flexible frequencies it holds, rad/s."""
+        self._free_only(hub)
+        k = self.omega.size if n is None else check_count(n, available=self.omega.size)
+        return self.omega[:k].copy()
 
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
-        if check_hub(hub) != "free":
-            raise ValueError("a modal model holds the free-hub modes only: use hub='free'")
+        """The first ``n`` mass-normalised modes it holds, at positions ``x``."""
+        self._free_only(hub)
+        n = check_count(n, available=self.omega.size)
         xa = check_x(self.system, x).reshape(-1)
         ei = self.system.bending_stiffness
         return ModeShapes(
@@ -135,17 +148,31 @@ class ModalModel(Model):
             self._values("bending_moment", xa)[:n] / ei,
         )
 
-    def output_row(self, output: Output) -> tuple[NDArray[np.float64], float]:
-        """Modal output coefficients (rigid mode first) and the static feed-through."""
-        if output.kind == "hub_angle":
+    def output_row(self, output: str | Output) -> tuple[NDArray[np.float64], float]:
+        """Modal output coefficients (rigid mode first) and the static feed-through.
+
+        Parameters
+        ----------
+        output
+            An :class:`~flexhub.Output` or its string form (``"hub"``, ``"moment@0"``, …).
+
+        Returns
+        -------
+        row, d
+            ``row[k]`` is the output of mode k (mode 0 the rigid body) per unit modal
+            coordinate — per unit modal velocity for a rate output — and ``d`` the static
+            correction's feed-through (0 for rates and without a correction).
+        """
+        out = Output.parse(output, self.system)
+        if out.kind == "hub_angle":
             row = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
         else:
-            vals = self._values(output.kind, np.array([output.x], dtype=float))[:, 0]
+            vals = self._values(out.kind, np.array([out.x], dtype=float))[:, 0]
             row = np.concatenate([[0.0], vals])
         d = 0.0
-        if self._static is not None:
-            x = None if output.x is None else np.array(output.x)
-            d = float(np.real(self._static(output.kind, x)))
+        if self._static is not None and not out.rate:
+            x = None if out.x is None else np.array(out.x)
+            d = float(np.real(self._static(out.kind, x)))
         return row, d
 
     def residues(self, output: str | Output = "hub") -> NDArray[np.float64]:
@@ -154,29 +181,62 @@ class ModalModel(Model):
         ``G(s) = r₀/s² + Σ_k r_k / (s² + 2ζω_k s + ω_k²)`` (+ static correction), with
         ``b_k = θ_k`` the modal input of the hub torque and ``c_k`` the output of mode k.
         """
-        out = Output.parse(output, self.system)
-        row, _ = self.output_row(out)
+        row, _ = self.output_row(output)
         b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
         return row * b
 
     def state_space(
-        self, outputs: tuple[str | Output, ...] = ("hub",), damping: float | None = None
+        self,
+        outputs: tuple[str | Output, ...] = ("hub",),
+        damping: float | None = None,
+        n_modes: int | None = None,
     ) -> StateSpaceModel:
-        """Modal state space: states are the modal displacements, then their rates."""
-        zeta = self.damping if damping is None else float(damping)
-        if not (np.isfinite(zeta) and zeta >= 0):
-            raise ValueError(f"damping = {damping!r} is out of range: it must be >= 0")
-        n = self.omega.size + 1
-        w = np.concatenate([[0.0], self.omega])
+        """Modal state space: states are the modal displacements, then their rates.
+
+        Parameters
+        ----------
+        outputs
+            The outputs (:class:`~flexhub.Output` or strings); rates read the modal velocities.
+        damping
+            Modal damping ratio ζ ≥ 0; ``None`` keeps this model's own.
+        n_modes
+            Flexible modes kept (the lowest); ``None`` keeps all. A static correction still
+            accounts only for the modes this model itself left out.
+
+        Returns
+        -------
+        StateSpaceModel
+            Input ``u`` (torque), outputs named by their string form, states ``q0 … qN``
+            (``q0`` the rigid body) and ``q0_dot … qN_dot``.
+        """
+        zeta = self.damping if damping is None else check_damping(damping)
+        avail = self.omega.size
+        k = avail if n_modes is None else check_count(n_modes, "n_modes", avail)
+        n = k + 1
+        w = np.concatenate([[0.0], self.omega[:k]])
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -np.diag(w**2)
         A[n:, n:] = -np.diag(2.0 * zeta * w)
-        b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
+        b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta[:k]])
         B = np.concatenate([np.zeros(n), b])[:, None]
         outs = [Output.parse(o, self.system) for o in outputs]
-        rows, ds = zip(*(self.output_row(o) for o in outs), strict=True)
-        C = np.hstack([np.array(rows), np.zeros((len(outs), n))])
-        D = np.array(ds, dtype=float)[:, None]
-        states = tuple(f"q{k}" for k in range(n)) + tuple(f"q{k}_dot" for k in range(n))
-        return StateSpaceModel(A, B, C, D, ("u",), tuple(o.label for o in outs), states)
+        if not outs:
+            raise ValueError("outputs must name at least one output")
+        C = np.zeros((len(outs), 2 * n))
+        D = np.zeros((len(outs), 1))
+        for i, o in enumerate(outs):
+            row, D[i, 0] = self.output_row(o)
+            cols = slice(n, 2 * n) if o.rate else slice(0, n)  # velocities or displacements
+            C[i, cols] = row[:n]
+        states = tuple(f"q{j}" for j in range(n)) + tuple(f"q{j}_dot" for j in range(n))
+        return StateSpaceModel(
+            A,
+            B,
+            C,
+            D,
+            ("u",),
+            tuple(o.spec for o in outs),
+            states,
+            tuple(o.units for o in outs),
+        )

@@ -31,7 +31,22 @@ def make_model(system: HubBeam, method: str, size: int) -> AssumedModesModel | F
 
 @dataclass(frozen=True)
 class ConvergenceResult:
-    """Relative error of each natural frequency against the exact one, for each size."""
+    """Relative error of each natural frequency against the exact one, for each size.
+
+    Parameters
+    ----------
+    method
+        ``"assumed-modes"`` or ``"fem"``.
+    hub
+        ``"free"`` or ``"clamped"``.
+    sizes
+        Model sizes (number of assumed modes N or elements E), one row each.
+    exact
+        Exact frequencies (rad/s), shape ``(n_modes,)``.
+    approx
+        Approximate frequencies (rad/s), ``(len(sizes), n_modes)``; NaN where a model has
+        fewer modes.
+    """
 
     method: str
     hub: str
@@ -87,7 +102,32 @@ def convergence(
     n_modes: int = 6,
     hub: Hub = "free",
 ) -> ConvergenceResult:
-    """Relative frequency errors of ``method`` at each size against the exact model."""
+    """Relative frequency errors of ``method`` at each size against the exact model.
+
+    Parameters
+    ----------
+    system
+        The physical system.
+    method
+        ``"assumed-modes"`` or ``"fem"``.
+    sizes
+        Model sizes to build (N or E, each ≥ 1).
+    n_modes
+        Number of flexible modes compared.
+    hub
+        ``"free"`` or ``"clamped"``.
+
+    Returns
+    -------
+    ConvergenceResult
+
+    Examples
+    --------
+    >>> from flexhub import HubBeam, convergence
+    >>> res = convergence(HubBeam.paper(), "fem", [8, 16, 32], n_modes=2)
+    >>> bool(3.7 < res.rate(2) < 4.3)       # Hermite cubics: h⁴
+    True
+    """
     hub = check_hub(hub)
     if not sizes:
         raise ValueError("sizes must name at least one model size")

@@ -1,1 +1,0 @@
-"""Analysis on top of any model: frequency responses, modal models, state space, convergence."""

@@ -1,0 +1,1 @@
+"""Studies across models and systems: convergence of the approximations towards the exact model."""
