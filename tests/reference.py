@@ -156,3 +156,99 @@ SYSTEMS = {
         units="SI",
     ),
 }
+
+
+def closed_loop_det_mp(system: HubBeam, s, den, nums, channels, dps: int | None = None, ref=None):
+    """det of the 5×5 boundary-value problem with the feedback law in the hub row.
+
+    With ``ref`` (the reference numerator's coefficients) it returns ``(det, num)`` instead,
+    ``num`` the Cramer numerator of θ for the right-hand side ``ref(s)·r`` in the hub row,
+    so that the closed-loop θ/r is ``num/det``.
+
+    The hub row is den(s)·[I_hub s² θ + EI (r w'''(0) − w''(0))] + Σ num_i(s) y_i, with each
+    channel y_i = (kind, x, rate) one of θ, ȳ(x), ȳ'(x), EI w''(x), times s for a rate. The
+    beam is w = A φ₀ + B φ₁ + C φ₂ + D φ₃ with φ_j entire in q = −ρs²/EI, so the determinant
+    is an entire function of s whose zeros are the closed-loop poles. Nothing here imports
+    flexhub's numerics.
+    """
+    s = mp.mpc(s)
+    with mp.workdps(30):
+        q0 = (
+            -mp.mpf(system.linear_density)
+            * s**2
+            / (mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment))
+        )
+        lam = abs(mp.root(q0, 4)) * system.length
+    work = dps or int(40 + 2.2 * float(lam) / 2.302585) + 10
+    with mp.workdps(work):
+        s = mp.mpc(s)
+        EI = mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)
+        rho = mp.mpf(system.linear_density)
+        L, r = mp.mpf(system.length), mp.mpf(system.hub_radius)
+        m, It, Ih = (mp.mpf(v) for v in (system.tip_mass, system.tip_inertia, system.hub_inertia))
+        q = -rho * s**2 / EI
+        k = mp.root(q, 4)
+
+        def phis(x):
+            z = k * mp.mpf(x)
+            S = (mp.cosh(z) + mp.cos(z)) / 2
+            T = (mp.sinh(z) + mp.sin(z)) / 2
+            U = (mp.cosh(z) - mp.cos(z)) / 2
+            V = (mp.sinh(z) - mp.sin(z)) / 2
+            p0, p1, p2, p3 = S, T / k, U / k**2, V / k**3
+            # rows over (A, B, C, D): w, w', w'', w'''
+            return (
+                [p0, p1, p2, p3],
+                [q * p3, p0, p1, p2],
+                [q * p2, q * p3, p0, p1],
+                [q * p1, q * p2, q * p3, p0],
+            )
+
+        w, w1, w2, w3 = phis(L)
+        M = mp.matrix(5, 5)
+        M[0, 0], M[0, 4] = 1, -r
+        M[1, 1], M[1, 4] = 1, -1
+        for j in range(4):
+            M[2, j] = EI * w3[j] - m * s**2 * w[j]
+            M[3, j] = EI * w2[j] + It * s**2 * w1[j]
+
+        def poly(c):
+            out = mp.mpc(0)
+            for a in c:
+                out = out * s + a
+            return out
+
+        d = poly(den)
+        M[4, 2] = -d * EI
+        M[4, 3] = d * EI * r
+        M[4, 4] = d * Ih * s**2
+        for c, (kind, x, rate) in zip(nums, channels, strict=True):
+            g = poly(c) * (s if rate else 1)
+            if kind == "hub_angle":
+                M[4, 4] += g
+                continue
+            vx, v1, v2, _ = phis(x)
+            row = {"deflection": vx, "slope": v1, "bending_moment": [EI * a for a in v2]}[kind]
+            for j in range(4):
+                M[4, j] += g * row[j]
+            if kind == "deflection":
+                M[4, 4] += -g * (r + mp.mpf(x))
+            elif kind == "slope":
+                M[4, 4] += -g
+        det = mp.det(M)
+        if ref is None:
+            return det
+        Mt = M.copy()
+        for i in range(5):
+            Mt[i, 4] = 0
+        Mt[4, 4] = poly(ref)
+        return det, mp.det(Mt)
+
+
+def closed_loop_pole_mp(system: HubBeam, guess: complex, den, nums, channels) -> complex:
+    """A zero of :func:`closed_loop_det_mp` near ``guess``, by mpmath's secant method."""
+    with mp.workdps(40):
+        scale = abs(closed_loop_det_mp(system, guess * (1 + 1e-3), den, nums, channels))
+        f = lambda z: closed_loop_det_mp(system, z, den, nums, channels) / scale  # noqa: E731
+        root = mp.findroot(f, mp.mpc(guess), solver="secant", tol=mp.mpf(10) ** -50, verify=False)
+        return complex(root)

@@ -278,3 +278,39 @@ def test_failed_report_write_changes_nothing(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging folder left behind
     assert [p.name for p in out.iterdir()] == ["report.md"]
     assert (out / "report.md").read_text() == "good report"
+
+
+def test_loop_prints_poles_verdict_and_margins():
+    out = json.loads(run("loop", "--kp", "13.048", "--kd", "18.27", "--n", "6", "--json").stdout)
+    loop = ExactModel().closed_loop(__import__("flexhub").PD(13.048, 18.27))
+    p = loop.poles(6)
+    got = np.array([r["real"] + 1j * r["imag"] for r in out["poles"]])
+    np.testing.assert_allclose(got, p, rtol=1e-14)
+    assert out["stability"]["stable"] is True and out["stability"]["tail_proven"] is True
+    assert out["margins"]["phase_margin"] == pytest.approx(loop.margins().phase_margin)
+    assert out["margins"]["gain_margin"] is None  # infinite: valid JSON, not Infinity
+    assert out["certificate"]["zeros_inside"] >= 12
+    text = run("loop", "--kp", "500", "--kd", "100", "--n", "3").stdout
+    assert "certified complete" in text and "phase margin" in text and "zeta" in text
+
+
+def test_loop_plot(tmp_path):
+    png = tmp_path / "loop.png"
+    run("loop", "--kp", "13", "--kd", "18", "--n", "4", "--plot", str(png))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("args", "phrase"),
+    [
+        (["loop", "--kp", "1"], "--kd"),
+        (["loop", "--kp", "nan", "--kd", "1"], "--kp"),
+        (["loop", "--kp", "1", "--kd", "1", "--sensor", "strain@2"], "not understood"),
+        (["loop", "--kp", "1", "--kd", "1", "--n", "0"], "--n"),
+    ],
+)
+def test_loop_bad_input_exits_2_with_one_line(args, phrase):
+    proc = run(*args, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and phrase in lines[0], proc.stderr

@@ -39,6 +39,7 @@ CYCLE_BREAKERS = {
     ("model", "feedback.closed_loop"): "Model.closed_loop returns what feedback builds",
     ("model", "feedback.controllers"): "annotation of Model.closed_loop",
     ("lti.frequency_response", "plotting"): "FrequencyResponse.plot, as python-control's",
+    ("feedback.locus", "plotting"): "RootLocus.plot, the same presentation hook",
 }
 
 

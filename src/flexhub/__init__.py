@@ -21,6 +21,11 @@ from .approx.assumed_modes import AssumedModesModel
 from .approx.finite_elements import FiniteElementModel
 from .exact.gss import GSS
 from .exact.transfer import ExactModel
+from .feedback.closed_loop import ClosedLoop, ExactClosedLoop, MatrixClosedLoop, closed_loop
+from .feedback.controllers import PD, PID, Controller
+from .feedback.locus import RootLocus, root_locus
+from .feedback.margins import Margins
+from .feedback.roots import CertificationError
 from .lti.frequency_response import FrequencyResponse
 from .lti.modal import ModalModel
 from .lti.statespace import StateSpaceModel
@@ -30,17 +35,28 @@ from .system import HubBeam
 
 __all__ = [
     "GSS",
+    "PD",
+    "PID",
     "AssumedModesModel",
+    "CertificationError",
+    "ClosedLoop",
+    "Controller",
     "ConvergenceResult",
+    "ExactClosedLoop",
     "ExactModel",
     "FiniteElementModel",
     "FrequencyResponse",
     "HubBeam",
+    "Margins",
+    "MatrixClosedLoop",
     "ModalModel",
     "ModeShapes",
     "Model",
     "Output",
+    "RootLocus",
     "StateSpaceModel",
     "__version__",
+    "closed_loop",
     "convergence",
+    "root_locus",
 ]

@@ -26,6 +26,9 @@ from . import plotting
 from ._version import __version__
 from .approx.assumed_modes import IllConditionedWarning
 from .exact.transfer import ExactModel
+from .feedback.closed_loop import ExactClosedLoop
+from .feedback.controllers import PD
+from .feedback.roots import CertificationError
 from .model import Model, Output
 from .report.paper import compute
 from .report.write import write_report
@@ -89,6 +92,16 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"{v} is out of range: it must be >= 1")
+    return v
+
+
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text} is not allowed: it must be a finite number")
     return v
 
 
@@ -235,6 +248,71 @@ def cmd_frf(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_loop(args: argparse.Namespace) -> int:
+    s = _system(args)
+    model = _model(s, args.method, args.size)
+    loop = model.closed_loop(PD(args.kp, args.kd), sensor=args.sensor)
+    table = loop.damping(args.n)
+    stab = loop.stability()
+    mg = loop.margins(args.omega_max)
+    cert = loop.certificate(args.n) if isinstance(loop, ExactClosedLoop) else None
+    if args.plot:
+        _need_matplotlib("--plot")
+        fig = plotting.loop_plot(loop, args.n)[0]
+        with tempfile.TemporaryDirectory() as tmp:
+            png = Path(tmp) / "plot.png"
+            plotting.save(fig, str(png))
+            _atomic_write(args.plot, data=png.read_bytes())
+    if args.json:
+        data = {
+            "controller": loop.controller.name,
+            "law": loop.controller.law,
+            "sensor": args.sensor,
+            "model": model.name,
+            "system": s.name,
+            "poles": table.rows(),
+            "certificate": None
+            if cert is None
+            else {"radius_rad_s": cert[0], "zeros_inside": cert[1].zeros},
+            "stability": {
+                "stable": stab.stable,
+                "rhp_poles": stab.rhp_poles,
+                "certified_radius_rad_s": stab.radius if np.isfinite(stab.radius) else None,
+                "tail": stab.tail,
+                "tail_proven": stab.tail_proven,
+            },
+            "margins": mg.as_dict(),
+        }
+        print(json.dumps(data))
+        return 0
+    print(f"{loop.name}, sensor {args.sensor}, {s.name}")
+    print(f"law: {loop.controller.law}")
+    if cert is not None:
+        print(
+            f"closed-loop poles, certified complete for |s| < {cert[0]:.6g} rad/s "
+            f"(argument principle: {cert[1].zeros} zeros inside, both half-planes)"
+        )
+    else:
+        print("closed-loop poles: eigenvalues of the closed-loop matrix")
+    print(f"{'k':>3} {'Re s (1/s)':>16} {'Im s (rad/s)':>18} {'w_n (rad/s)':>16} {'zeta':>12}")
+    for k, (p, wn, z) in enumerate(
+        zip(table.poles, table.natural_frequency, table.damping_ratio, strict=True), 1
+    ):
+        print(f"{k:>3} {p.real:16.9g} {p.imag:18.12g} {wn:16.10g} {z:12.5g}")
+    verdict = "stable" if stab.stable else "NOT shown stable"
+    print(
+        f"stability: {verdict}; {stab.rhp_poles} poles with Re s >= 0 within the certified radius"
+    )
+    print(f"  above it: {stab.tail}")
+    print(
+        f"margins (omega <= {mg.omega_max:.4g} rad/s): gain margin {mg.gain_margin:.4g} "
+        f"at {mg.phase_crossover:.4g} rad/s, phase margin {mg.phase_margin:.4f} deg at "
+        f"{mg.gain_crossover:.6g} rad/s, delay margin {mg.delay_margin:.4g} s, "
+        f"stability margin {mg.stability_margin:.4g}"
+    )
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     s = _system(args)
     results = [
@@ -335,6 +413,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--n", type=_positive_int, default=6, help="number of modes (6)")
     sp.add_argument("--hub", choices=("free", "clamped"), default="free")
     sp.set_defaults(func=cmd_compare)
+
+    sp = sub.add_parser("loop", help="PD feedback on the plant: closed-loop poles and margins")
+    common(sp)
+    sp.add_argument("--kp", type=_finite_float, required=True, help="proportional gain")
+    sp.add_argument("--kd", type=_finite_float, required=True, help="rate gain")
+    sp.add_argument("--sensor", default="hub", help="hub, tip, x=VALUE, slope@X, moment@X (hub)")
+    sp.add_argument("--n", type=_positive_int, default=10, help="closed-loop poles shown (10)")
+    sp.add_argument("--omega-max", type=_positive_float, default=None, help="margins up to (rad/s)")
+    sp.add_argument("--method", choices=methods, default="exact")
+    sp.add_argument("--size", type=_positive_int, default=None)
+    sp.add_argument("--plot", metavar="FILE.png", default=None, help="poles and loop-gain plot")
+    sp.set_defaults(func=cmd_loop)
     return p
 
 
@@ -347,6 +437,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = " ".join(str(exc).split())
         print(f"flexhub: error: {msg}", file=sys.stderr)
         return 2
+    except CertificationError as exc:
+        print(f"flexhub: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("flexhub: interrupted", file=sys.stderr)
+        return 130
     except OSError as exc:
         print(
             f"flexhub: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),

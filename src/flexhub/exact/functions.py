@@ -261,3 +261,36 @@ def hub_ratio_real(
         + u * (z6 * u2 - z) * (shs * s)
     )
     return dc, df
+
+
+def characteristic_scaled(
+    mu: Array, dims: tuple[float, float, float, float]
+) -> tuple[Array, Array, Array]:
+    """``(d_c, d_f, ℓ)`` with ``Δ_c = d_c e^ℓ`` and ``Δ_f = d_f e^ℓ`` at any complex μ.
+
+    Δ_c and Δ_f are entire functions of μ (hence of s). For |λ| ≤ 1.5 they come from the
+    series (``Δ_c = −2 det``, ``Δ_f = −2μ Den′`` of :func:`small_tip`) with ℓ = 0; above, from
+    the scaled product forms, ``ℓ = −log 4 + (1 − i)λ`` for λ in the canonical sector (and the
+    conjugate where μ was conjugated). d_c, d_f stay bounded by polynomials in λ while ℓ
+    carries the exponential growth, so ``log Δ = log d + ℓ`` is finite at any |λ|: this is
+    what the argument principle and Newton's method on the closed-loop characteristic
+    function work with. The two branches agree at |λ| = 1.5 to rounding.
+    """
+    mu = np.asarray(mu, dtype=complex)
+    dc = np.empty(mu.shape, dtype=complex)
+    df = np.empty(mu.shape, dtype=complex)
+    ell = np.zeros(mu.shape, dtype=complex)
+    small = np.abs(mu) <= SMALL_LAMBDA**4
+    if small.any():
+        det, _, _, den = small_tip(mu[small], dims)
+        dc[small] = -2.0 * det
+        df[small] = -2.0 * mu[small] * den
+    big = ~small
+    if big.any():
+        lam, flip = canonical_lambda(mu[big])
+        c, f = characteristic_complex(lam, *dims)
+        e = -np.log(4.0) + (1.0 - 1j) * lam
+        dc[big] = np.where(flip, c.conj(), c)
+        df[big] = np.where(flip, f.conj(), f)
+        ell[big] = np.where(flip, e.conj(), e)
+    return dc, df, ell

@@ -53,6 +53,7 @@ from .functions import (
     SMALL_LAMBDA,
     canonical_lambda,
     characteristic_complex,
+    characteristic_scaled,
     hub_ratio_real,
     krylov,
     krylov_h,
@@ -170,6 +171,26 @@ class ExactModel(Model):
         if huge.any():
             out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
         return _real_on_axes(out, mu)
+
+    def characteristic(self, s: ArrayLike) -> tuple[Array, Array, Array]:
+        """The clamped- and free-hub characteristic functions at complex ``s``, scaled.
+
+        Parameters
+        ----------
+        s
+            Laplace variable (rad/s), any complex array-like.
+
+        Returns
+        -------
+        d_c, d_f, ell
+            ``Δ_c(s) = d_c·e^ell`` and ``Δ_f(s) = d_f·e^ell``: entire functions of s whose
+            zeros are the clamped-hub and free-hub poles (with the rigid double zero of Δ_f
+            at s = 0), and ``θ/u = (L/EI) Δ_c/Δ_f``. See
+            :func:`~flexhub.exact.functions.characteristic_scaled`.
+        """
+        sa = np.asarray(s, dtype=complex)
+        mu = np.asarray(-((sa / self._wref) ** 2), dtype=complex)
+        return characteristic_scaled(mu, self._dims)
 
     # ------------------------------------------------------------------ fields
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> Array:

@@ -31,6 +31,10 @@ class FrequencyResponse:
         Units of the response, e.g. ``"rad per unit torque"``.
     spec
         The output's string form (:attr:`flexhub.Output.spec`), used as a signal name.
+    phase_path
+        Optional: the unwrapped phase (rad) along a contour shifted by 10⁻⁷ω into the right
+        half-plane — the limit of vanishing damping — which decides the direction of each
+        ±π jump of an undamped response; used by :attr:`phase_unwrapped`.
 
     Examples
     --------
@@ -46,6 +50,7 @@ class FrequencyResponse:
     model: str = ""
     units: str = ""
     spec: str = "y"
+    phase_path: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         w = np.asarray(self.omega, dtype=float)
@@ -75,7 +80,10 @@ class FrequencyResponse:
 
     @property
     def phase_unwrapped(self) -> NDArray[np.float64]:
-        """Phase in rad, unwrapped along ω (continuous except across NaN)."""
+        """Phase in rad, unwrapped along ω; each ±π jump of an undamped response is taken
+        in the direction that vanishing damping gives (see ``phase_path``)."""
+        if self.phase_path is not None:
+            return np.asarray(self.phase_path)
         return np.unwrap(self.phase)
 
     @property

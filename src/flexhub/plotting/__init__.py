@@ -6,6 +6,7 @@ of :class:`~flexhub.FrequencyResponse` to :func:`bode_plot`.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -214,3 +215,174 @@ def save(fig: Any, path: str) -> None:
 
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+# --------------------------------------------------------------------------- feedback
+def _compress(z: np.ndarray) -> np.ndarray:
+    """``z`` with its modulus mapped to log10(1 + |z|): a Nyquist curve through infinity fits."""
+    r = np.abs(z)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(r > 0, z / r * np.log10(1.0 + r), 0.0)
+
+
+def pole_map(
+    poles: Sequence[complex] | np.ndarray,
+    ax: Any = None,
+    title: str = "closed-loop poles",
+    **marker_kw: Any,
+) -> tuple[Any, Any, list[Any]]:
+    """Poles in the s-plane (rad/s), both half-planes, with lines of constant damping.
+
+    Parameters
+    ----------
+    poles
+        Poles (rad/s); the upper half-plane is enough, conjugates are drawn too.
+    ax
+        Axes to draw on, or ``None`` for a new figure.
+    title
+        Axes title.
+    **marker_kw
+        Passed to ``Axes.plot`` for the markers.
+    """
+    fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.8))
+    a = axes[0, 0]
+    p = np.asarray(poles, dtype=complex)
+    p = np.concatenate([p, p[p.imag > 0].conj()])
+    st = {"ls": "none", "marker": "x", "color": "k", "ms": 7, **marker_kw}
+    lines = a.plot(p.real, p.imag, **st)
+    a.axvline(0.0, color="0.5", lw=0.8)
+    a.axhline(0.0, color="0.5", lw=0.8)
+    a.set_xlabel("Re s (1/s)")
+    a.set_ylabel("Im s (rad/s)")
+    a.set_title(title)
+    a.grid(True, alpha=0.3)
+    return fig, axes, lines
+
+
+def root_locus_plot(locus: Any, ax: Any = None, **line_kw: Any) -> tuple[Any, Any, list[Any]]:
+    """A :class:`~flexhub.feedback.locus.RootLocus` in the s-plane: branches, × open loop, ○ ends.
+
+    Parameters
+    ----------
+    locus
+        The root locus.
+    ax
+        Axes to draw on, or ``None``.
+    **line_kw
+        Passed to the branch lines.
+    """
+    fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.8))
+    a = axes[0, 0]
+    lines = []
+    st = {"lw": 1.3, **line_kw}
+    for j in range(locus.poles.shape[1]):
+        b = locus.poles[:, j]
+        lines += a.plot(b.real, b.imag, **st)
+    ol = locus.open_loop
+    lines += a.plot(ol.real, ol.imag, "kx", ms=7, label="open loop (k = 0)")
+    z = locus.zeros
+    top = np.abs(locus.poles).max() * 1.05
+    z = z[np.abs(z) <= top]
+    lines += a.plot(z.real, z.imag, "o", mfc="none", color="k", label="k → ∞")
+    a.axvline(0.0, color="0.5", lw=0.8)
+    a.set_xlabel("Re s (1/s)")
+    a.set_ylabel("Im s (rad/s)")
+    a.set_title(f"root locus, k from {locus.gains[0]:.3g} to {locus.gains[-1]:.3g}")
+    a.grid(True, alpha=0.3)
+    a.legend(fontsize=8)
+    return fig, axes, lines
+
+
+def nyquist_plot(
+    loop: Any, omega_max: float | None = None, ax: Any = None, **line_kw: Any
+) -> tuple[Any, Any, list[Any]]:
+    """Nyquist plot of the loop gain along the jω axis, indented to the right of its poles.
+
+    The modulus is drawn compressed, ``log10(1 + |L|)``, so that the arcs through infinity
+    at the indentations stay on the page; −1 maps to −log10(2).
+
+    Parameters
+    ----------
+    loop
+        A :class:`~flexhub.feedback.ClosedLoop`.
+    omega_max
+        Upper frequency (rad/s); default 1.2 × the fourth flexible frequency.
+    ax
+        Axes to draw on, or ``None``.
+    **line_kw
+        Passed to the curve.
+    """
+    if omega_max is None:
+        omega_max = 1.2 * float(loop.model.natural_frequencies(4)[-1])
+    poles = loop.axis_poles(float(omega_max))
+    pts: list[np.ndarray] = []
+    edges = np.concatenate([poles, [omega_max]])
+    for a, b in itertools.pairwise(edges):
+        eps = 1e-4 * (b - a)
+        pts.append(
+            1j * np.geomspace(a + eps, b - eps, 400)
+            if a > 0
+            else 1j * np.geomspace(eps, b - eps, 400)
+        )
+        if b < omega_max:
+            phi = np.linspace(-np.pi / 2, np.pi / 2, 60)
+            pts.append(1j * b + eps * np.exp(1j * phi))
+    s = np.concatenate(pts)
+    g = _compress(loop.loop_gain(s))
+    fig, axes = _figure(1, 1, ax, figsize=(6.0, 5.4))
+    a = axes[0, 0]
+    st = {"color": "k", "lw": 1.2, **line_kw}
+    lines = a.plot(g.real, g.imag, **st)
+    lines += a.plot(g.real, -g.imag, color=st["color"], lw=0.8, ls="--")
+    m1 = -np.log10(2.0)
+    lines += a.plot([m1], [0.0], "r+", ms=12, mew=2, label="−1")
+    a.set_xlabel("Re L (compressed: log10(1 + |L|))")
+    a.set_ylabel("Im L (compressed)")
+    a.set_title(f"Nyquist, {loop.name}")
+    a.set_aspect("equal")
+    a.grid(True, alpha=0.3)
+    a.legend(fontsize=8)
+    return fig, axes, lines
+
+
+def loop_plot(loop: Any, n: int = 12) -> tuple[Any, Any, list[Any]]:
+    """The CLI's figure: closed-loop poles, and the Bode plot of the loop gain with crossovers.
+
+    Parameters
+    ----------
+    loop
+        A :class:`~flexhub.feedback.ClosedLoop`.
+    n
+        Poles shown.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(12.0, 5.2))
+    ax_p = fig.add_subplot(1, 2, 1)
+    ax_m = fig.add_subplot(2, 2, 2)
+    ax_ph = fig.add_subplot(2, 2, 4, sharex=ax_m)
+    poles = loop.poles(n)
+    lines = pole_map(poles, ax=ax_p, title=f"first {n} closed-loop poles")[2]
+    mg = loop.margins()
+    w = np.geomspace(
+        1e-2 * max(mg.gain_crossover, 1e-3) if np.isfinite(mg.gain_crossover) else 1e-2,
+        mg.omega_max,
+        3000,
+    )
+    fr = loop.frequency_response(w, "loop")
+    lines += ax_m.semilogx(fr.omega, fr.magnitude_db, "k-", lw=1.2)
+    lines += ax_ph.semilogx(fr.omega, fr.phase_unwrapped_deg, "k-", lw=1.2)
+    ax_m.axhline(0.0, color="0.5", lw=0.8)
+    if np.isfinite(mg.gain_crossover):
+        ax_m.axvline(mg.gain_crossover, color="tab:red", lw=0.8, ls="--")
+        ax_ph.axvline(mg.gain_crossover, color="tab:red", lw=0.8, ls="--")
+    ax_m.set_ylabel("|L| (dB)")
+    ax_ph.set_ylabel("∠L (deg)")
+    ax_ph.set_xlabel("ω (rad/s)")
+    ax_m.set_title(f"loop gain: PM {mg.phase_margin:.1f}° at {mg.gain_crossover:.3g} rad/s")
+    for a in (ax_m, ax_ph):
+        a.grid(True, which="both", alpha=0.3)
+    fig.suptitle(loop.name)
+    fig.tight_layout()
+    axes = np.array([[ax_p, ax_m], [ax_p, ax_ph]], dtype=object)
+    return fig, axes, lines

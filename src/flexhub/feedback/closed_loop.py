@@ -1,0 +1,843 @@
+"""The closed loop of any model under a control law, with certified poles on the exact plant.
+
+With the law ``u = C_r(s) r − Σ_i C_i(s) y_i`` (:mod:`.controllers`) and the plant's
+``y_i = G_i(s) u``, the loop gain at the plant input is ``L(s) = Σ_i C_i(s) G_i(s)``; the
+closed loop maps the reference to any output o by ``T_o = C_r G_o/(1 + L)`` and a torque
+disturbance by ``G_o/(1 + L)``.
+
+Exact plant: the characteristic function
+-----------------------------------------
+Write every transfer function over the free-hub characteristic function Δ_f, an entire
+function of s whose zeros are the open-loop poles (:meth:`ExactModel.characteristic
+<flexhub.ExactModel.characteristic>`): ``G_i = N_i/Δ_f`` with N_i entire — for the hub angle
+``N = (L/EI) Δ_c``, for its rate ``s (L/EI) Δ_c``, for a beam output ``Δ_f G_i``. With the
+controller over its denominator ``d_c`` (numerators ``n_i``), the closed-loop poles are the
+zeros of the entire function
+
+    F(s) = d_c(s) Δ_f(s) + Σ_i n_i(s) N_i(s),
+
+which for a hub sensor is the seed's ``d_c Δ_f + (L/EI) n_c Δ_c``. F is evaluated in the
+scaled form of :func:`~flexhub.exact.functions.characteristic_scaled`, ``F = f e^ℓ`` with f
+bounded, as ``log F = log f + ℓ``: nothing overflows at any |s|, nothing cancels.
+
+Certificate
+-----------
+Wittrick–Williams counting no longer applies once feedback enters (the closed loop is not a
+symmetric eigenproblem). :meth:`ExactClosedLoop.poles` therefore
+
+1. finds candidate zeros by secant iteration from the open-loop poles, the rigid-body and
+   controller poles, and — if the count disagrees — from the eigenvalues of a reduced
+   closed loop on more exact modes;
+2. counts the zeros of F inside the circle |s| = R by the argument principle with step
+   control (:func:`~flexhub.feedback.roots.count_zeros`), R in a gap between the moduli of
+   the n-th and the next candidate;
+3. accepts only if the count equals the candidates inside (a complex pair counts twice, a
+   real zero once, zeros at the origin with their multiplicity). Otherwise it raises
+   :class:`~flexhub.feedback.roots.CertificationError`.
+
+So ``poles(n)`` is every closed-loop pole with |s| < R — none missed, none doubled.
+
+Approximate plants
+------------------
+Assumed modes, finite elements and modal or state-space reduced models close the loop on
+their state space: the poles are the eigenvalues of the closed-loop matrix, and responses
+come from its eigen-decomposition.
+"""
+
+from __future__ import annotations
+
+import warnings
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..exact.transfer import ExactModel
+from ..lti.frequency_response import FrequencyResponse
+from ..model import Model, Output
+from .controllers import Controller, ControllerLike, as_controller, sensor_list
+from .margins import Margins, margins
+from .roots import CertificationError, Count, circle, continuous_phase, count_zeros, refine
+
+CArray = NDArray[np.complex128]
+FArray = NDArray[np.float64]
+
+
+def closed_loop(model: Model, controller: ControllerLike, sensor: Any = "hub") -> ClosedLoop:
+    """The closed loop of ``model`` under ``controller`` reading ``sensor``.
+
+    Parameters
+    ----------
+    model
+        Any :class:`~flexhub.Model`.
+    controller
+        :func:`~flexhub.PD`, :func:`~flexhub.PID`, :class:`~flexhub.Controller` or a
+        python-control ``TransferFunction``/``StateSpace``.
+    sensor
+        One output (``"hub"``, ``"tip"``, ``"moment@0"``, …) or a tuple, one per controller
+        input.
+
+    Returns
+    -------
+    ClosedLoop
+        :class:`ExactClosedLoop` for the exact model, :class:`MatrixClosedLoop` otherwise.
+    """
+    ctrl = as_controller(controller)
+    sensors = tuple(Output.parse(s, model.system) for s in sensor_list(sensor))
+    if ctrl.n_sensors != len(sensors):
+        raise ValueError(
+            f"the controller reads {ctrl.n_sensors} sensor(s) but {len(sensors)} were given: "
+            "pass sensor=(...) with one output per controller input"
+        )
+    channels = []
+    for i, d in ctrl.channels:
+        base = sensors[i]
+        if d and base.rate:
+            raise ValueError(
+                f"sensor {base.spec!r} is already a rate; the law would need its derivative"
+            )
+        channels.append(Output(base.kind, base.x, bool(d) or base.rate))
+    cls = ExactClosedLoop if isinstance(model, ExactModel) else MatrixClosedLoop
+    return cls(model, ctrl, sensors, tuple(channels))
+
+
+@dataclass(frozen=True)
+class PoleTable:
+    """Closed-loop poles with their natural frequencies and damping ratios.
+
+    Parameters
+    ----------
+    poles
+        Complex poles (rad/s), closed upper half-plane, by |s|.
+    """
+
+    poles: CArray
+
+    @property
+    def natural_frequency(self) -> FArray:
+        """|s| (rad/s)."""
+        return np.abs(self.poles)
+
+    @property
+    def damping_ratio(self) -> FArray:
+        """ζ = −Re s/|s| (1 for a pole at the origin)."""
+        w = np.abs(self.poles)
+        return np.where(w > 0, -self.poles.real / np.where(w > 0, w, 1.0), 1.0)
+
+    @property
+    def damped_frequency(self) -> FArray:
+        """Im s (rad/s)."""
+        return self.poles.imag
+
+    def rows(self) -> list[dict[str, float]]:
+        """One dict per pole: real, imag, natural frequency, damping ratio."""
+        return [
+            {
+                "real": float(p.real),
+                "imag": float(p.imag),
+                "natural_frequency_rad_s": float(w),
+                "damping_ratio": float(z),
+            }
+            for p, w, z in zip(self.poles, self.natural_frequency, self.damping_ratio, strict=True)
+        ]
+
+
+@dataclass(frozen=True)
+class Stability:
+    """The stability verdict and what it rests on.
+
+    Parameters
+    ----------
+    stable
+        Whether every pole with |s| < ``radius`` has Re s < 0 and the tail argument holds.
+    rhp_poles
+        Closed-loop poles with Re s > 0 beyond rounding (|s| < radius, both half-planes
+        counted).
+    marginal_poles
+        Poles whose real part is within rounding of 0 (64 eps |s|): their side cannot be
+        decided in double precision; a passivity argument, where it holds, puts them left.
+    radius
+        The radius (rad/s) within which the pole list is certified complete.
+    tail
+        The argument for |s| ≥ radius, in words, and whether it is a proof.
+    tail_proven
+        True when the tail argument is a proof (e.g. passivity of a collocated loop).
+    poles
+        The certified poles with |s| < radius, closed upper half-plane (rad/s).
+    """
+
+    stable: bool
+    rhp_poles: int
+    marginal_poles: int
+    radius: float
+    tail: str
+    tail_proven: bool
+    poles: CArray = field(default_factory=lambda: np.zeros(0, complex))
+
+
+@dataclass(frozen=True)
+class StepResponse:
+    """Unit-step response of the reference, one array per output (python-control style).
+
+    Parameters
+    ----------
+    t
+        Times (s).
+    outputs
+        Output name (its string form) → response array over t.
+    units
+        Output name → units per unit reference.
+    tail_bound
+        Output name → bound on what the omitted poles add (exact model), else 0.
+    n_poles
+        Poles summed (exact model) or states (approximate).
+    """
+
+    t: FArray
+    outputs: dict[str, FArray]
+    units: dict[str, str] = field(default_factory=dict)
+    tail_bound: dict[str, float] = field(default_factory=dict)
+    n_poles: int = 0
+
+    def __getitem__(self, name: str) -> FArray:
+        return self.outputs[name]
+
+    def __iter__(self) -> Any:
+        return iter(self.outputs)
+
+
+class ClosedLoop(ABC):
+    """A model under feedback ``u = C_r(s) r − Σ C_i(s) y_i`` (see :func:`closed_loop`).
+
+    Parameters
+    ----------
+    model
+        The plant.
+    controller
+        The control law.
+    sensors
+        The sensor outputs (as parsed).
+    channels
+        The channels the law reads: the sensors, and their rates where the law has a rate
+        term.
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        controller: Controller,
+        sensors: tuple[Output, ...],
+        channels: tuple[Output, ...],
+    ) -> None:
+        self.model = model
+        self.controller = controller
+        self.sensors = sensors
+        self.channels = channels
+
+    @property
+    def name(self) -> str:
+        """Display name: the controller and the plant."""
+        return f"{self.controller.name} on {self.model.name}"
+
+    # ------------------------------------------------------------------ frequency domain
+    def loop_gain(self, s: ArrayLike) -> CArray:
+        """``L(s) = Σ_i C_i(s) G_i(s)``, the loop broken at the plant input (dimensionless)."""
+        sa = np.asarray(s, dtype=complex)
+        c = self.controller.feedback(sa)
+        total = np.zeros(sa.shape, dtype=complex)
+        for ci, ch in zip(c, self.channels, strict=True):
+            total = total + ci * self.model.transfer(sa, ch)
+        return total
+
+    def sensitivity(self, s: ArrayLike) -> CArray:
+        """``S = 1/(1 + L)``."""
+        return 1.0 / (1.0 + self.loop_gain(s))
+
+    def complementary_sensitivity(self, s: ArrayLike) -> CArray:
+        """``T = L/(1 + L)``."""
+        lg = self.loop_gain(s)
+        return lg / (1.0 + lg)
+
+    def transfer(
+        self, s: ArrayLike, output: str | Output = "hub", source: str = "reference"
+    ) -> CArray:
+        """Closed-loop transfer function to ``output`` from the reference or a torque.
+
+        Parameters
+        ----------
+        s
+            Laplace variable (rad/s).
+        output
+            Any :class:`~flexhub.Output`.
+        source
+            ``"reference"`` (``C_r G_o/(1 + L)``) or ``"torque"`` (a disturbance torque added
+            to u: ``G_o/(1 + L)``).
+        """
+        if source not in ("reference", "torque"):
+            raise ValueError(f"source must be 'reference' or 'torque', got {source!r}")
+        sa = np.asarray(s, dtype=complex)
+        g = self.model.transfer(sa, output)
+        lg = self.loop_gain(sa)
+        num = self.controller.reference(sa) * g if source == "reference" else g
+        return num / (1.0 + lg)
+
+    def frequency_response(self, omega: ArrayLike, which: str = "loop") -> FrequencyResponse:
+        """``L``, ``S`` or ``T`` on s = jω as a :class:`~flexhub.FrequencyResponse`.
+
+        Parameters
+        ----------
+        omega
+            Frequencies (rad/s), ≥ 0.
+        which
+            ``"loop"``, ``"sensitivity"`` or ``"complementary"``.
+        """
+        funcs = {
+            "loop": (self.loop_gain, "loop gain L"),
+            "sensitivity": (self.sensitivity, "sensitivity S"),
+            "complementary": (self.complementary_sensitivity, "complementary sensitivity T"),
+        }
+        if which not in funcs:
+            raise ValueError(f"which must be one of {', '.join(funcs)}, got {which!r}")
+        w = np.sort(np.asarray(omega, dtype=float))
+        if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ValueError("omega must be a 1-D array of finite values >= 0 (rad/s)")
+        f, label = funcs[which]
+        h = f(1j * w)
+        # unwrap along jω + 1e-7 ω, the limit of vanishing damping: it fixes each ±π jump
+        path = continuous_phase(lambda x: f(1j * x + 1e-7 * x), w)
+        path += 2 * np.pi * np.round((np.angle(h[:1]) - path[:1]) / (2 * np.pi))
+        return FrequencyResponse(w, h, label, self.name, "dimensionless", which, path)
+
+    def axis_poles(self, omega_max: float) -> FArray:
+        """Open-loop poles on the jω axis up to ω_max (rad/s): where L is indented."""
+        pts = [0.0]
+        if not getattr(self.model, "damping", 0.0):
+            m = self.model
+            if isinstance(m, ExactModel):
+                k = m.mode_count(omega_max)
+                pts += list(m.natural_frequencies(k)) if k else []
+            else:
+                w = m.natural_frequencies(None)
+                pts += list(w[w <= omega_max])
+        cp = self.controller.poles()
+        pts += [abs(p.imag) for p in cp if abs(p.real) <= 1e-12 * max(abs(p), 1.0)]
+        return np.unique(np.asarray(pts, dtype=float))
+
+    def margins(self, omega_max: float | None = None) -> Margins:
+        """Gain, phase and delay margins on the loop gain; see :mod:`flexhub.feedback.margins`.
+
+        Parameters
+        ----------
+        omega_max
+            Upper end of the frequency range (rad/s); default past the tenth mode.
+        """
+        return margins(self, omega_max)
+
+    # ------------------------------------------------------------------ poles
+    @abstractmethod
+    def poles(self, n: int = 20) -> CArray:
+        """The first ``n`` closed-loop poles in the closed upper half-plane, by |s| (rad/s)."""
+
+    def damping(self, n: int = 20) -> PoleTable:
+        """The first ``n`` poles with natural frequencies and damping ratios."""
+        return PoleTable(self.poles(n))
+
+    @abstractmethod
+    def stability(self, radius: float | None = None) -> Stability:
+        """The stability verdict, certified within a radius, with the argument above it."""
+
+    def is_stable(self) -> bool:
+        """Whether the closed loop is asymptotically stable (see :meth:`stability`)."""
+        return self.stability().stable
+
+    @abstractmethod
+    def step_response(self, t: ArrayLike, outputs: tuple[str, ...] = ("hub",)) -> StepResponse:
+        """The response of ``outputs`` to a unit step of the reference at t = 0."""
+
+    def _check_t(self, t: ArrayLike) -> FArray:
+        ta = np.asarray(t, dtype=float)
+        if ta.ndim != 1 or ta.size == 0 or not np.all(np.isfinite(ta)):
+            raise ValueError("t must be a non-empty 1-D array of finite times (s)")
+        if np.any(np.diff(ta) < 0) or ta[0] < 0:
+            raise ValueError("t must be sorted and >= 0 (s)")
+        return ta
+
+
+# ====================================================================== approximate plants
+class MatrixClosedLoop(ClosedLoop):
+    """The closed loop of a finite-dimensional model: eigenvalues of its closed-loop matrix.
+
+    Parameters
+    ----------
+    model
+        The plant.
+    controller
+        The control law (:class:`~flexhub.Controller`).
+    sensors
+        The sensor outputs.
+    channels
+        The channels the law reads (sensors and their rates).
+    """
+
+    def _matrices(self, outputs: tuple[Output, ...]) -> tuple[FArray, FArray, FArray, FArray]:
+        """``(A, B, C, D)`` of the closed loop, input r, the given outputs."""
+        ss = self.model.state_space(tuple(self.channels) + tuple(outputs))
+        A, B, Cfull, Dfull = ss.A, ss.B, ss.C, ss.D
+        k = len(self.channels)
+        Cy, Dy = Cfull[:k], Dfull[:k]
+        Co, Do = Cfull[k:], Dfull[k:]
+        Ak, Bk, Ck, Dk = self.controller.realization()
+        bkr, bky = Bk[:, :1], Bk[:, 1:]
+        dkr, dky = Dk[:, :1], Dk[:, 1:]
+        g = 1.0 - float((dky @ Dy)[0, 0])
+        if abs(g) < 1e-12:
+            raise ValueError("the loop is algebraically ill-posed: 1 − D_k D_y = 0")
+        Kx, Kk, Kr = dky @ Cy / g, Ck / g, dkr / g
+        top = np.hstack([A + B @ Kx, B @ Kk])
+        bot = np.hstack([bky @ (Cy + Dy @ Kx), Ak + bky @ Dy @ Kk])
+        Acl = np.vstack([top, bot])
+        Bcl = np.vstack([B @ Kr, bkr + bky @ Dy @ Kr])
+        Ccl = np.hstack([Co + Do @ Kx, Do @ Kk])
+        Dcl = Do @ Kr
+        return Acl, Bcl, Ccl, Dcl
+
+    @cached_property
+    def _eigenvalues(self) -> CArray:
+        A = self._matrices(())[0]
+        return np.asarray(np.linalg.eigvals(A), dtype=complex)
+
+    def poles(self, n: int = 20) -> CArray:
+        """The first ``n`` eigenvalues of the closed-loop matrix, Im ≥ 0, by |s|."""
+        ev = self._eigenvalues
+        scale = max(float(np.abs(ev).max()), 1e-300)
+        tol = 1e-10 * np.maximum(np.abs(ev), 1e-12 * scale)
+        real = ev[np.abs(ev.imag) <= tol].real.astype(complex)
+        upper = ev[ev.imag > tol]
+        out = np.concatenate([real, upper])
+        out = out[np.argsort(np.abs(out), kind="stable")]
+        if n > out.size:
+            raise ValueError(f"n = {n} is out of range: this closed loop has {out.size} poles")
+        return out[:n]
+
+    def stability(self, radius: float | None = None) -> Stability:
+        ev = self._eigenvalues
+        tol = 64 * np.finfo(float).eps * np.abs(ev)
+        rhp = int(np.sum(ev.real > tol))
+        marginal = int(np.sum(np.abs(ev.real) <= tol))
+        return Stability(
+            rhp == 0 and marginal == 0,
+            rhp,
+            marginal,
+            float("inf"),
+            "finite-dimensional: every eigenvalue of the closed-loop matrix is checked",
+            True,
+            self.poles(int(np.sum(ev.imag >= 0))) if ev.size else np.zeros(0, complex),
+        )
+
+    def step_response(self, t: ArrayLike, outputs: tuple[str, ...] = ("hub",)) -> StepResponse:
+        """Exact step response of the finite-dimensional loop (eigen-decomposition)."""
+        ta = self._check_t(t)
+        names, outs = _outputs(self.model, outputs)
+        A, B, C, D = self._matrices(outs)
+        lam, V = np.linalg.eig(A)
+        if np.linalg.cond(V) > 1e10:
+            raise ValueError("the closed-loop matrix is defective: no modal step response")
+        w = np.linalg.solve(V, B[:, 0])
+        cv = C @ V
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # ∫₀ᵗ e^{λτ} dτ = (e^{λt} − 1)/λ, and t at λ = 0
+            g = np.where(
+                lam[:, None] == 0, ta[None, :], np.expm1(lam[:, None] * ta[None, :]) / lam[:, None]
+            )
+        y = np.real(cv @ (w[:, None] * g)) + D[:, :1]
+        return StepResponse(
+            ta,
+            {nm: y[i] for i, nm in enumerate(names)},
+            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
+            {nm: 0.0 for nm in names},
+            int(A.shape[0]),
+        )
+
+
+# ====================================================================== exact plant
+class ExactClosedLoop(ClosedLoop):
+    """The closed loop of the exact model: certified poles, residue-sum responses.
+
+    Parameters
+    ----------
+    model
+        The plant.
+    controller
+        The control law (:class:`~flexhub.Controller`).
+    sensors
+        The sensor outputs.
+    channels
+        The channels the law reads (sensors and their rates).
+    """
+
+    model: ExactModel
+
+    def __init__(
+        self,
+        model: Model,
+        controller: Controller,
+        sensors: tuple[Output, ...],
+        channels: tuple[Output, ...],
+    ) -> None:
+        super().__init__(model, controller, sensors, channels)
+        ex = self.model
+        self._hub = [(i, ch.rate) for i, ch in enumerate(self.channels) if ch.kind == "hub_angle"]
+        self._beam = [i for i, ch in enumerate(self.channels) if ch.kind != "hub_angle"]
+        self._lei = ex.system.length / ex.system.bending_stiffness
+        self._cache: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ F
+    def log_characteristic(self, s: ArrayLike) -> CArray:
+        """``log F(s)`` of the closed-loop characteristic function (module docstring)."""
+        sa = np.asarray(s, dtype=complex)
+        dc, df, ell = self.model.characteristic(sa)
+        den, nums, _ = self.controller.polynomials(sa)
+        f = den * df
+        for i, rate in self._hub:
+            f = f + nums[i] * self._lei * dc * (sa if rate else 1.0)
+        for i in self._beam:
+            g = self.model.transfer(sa, self.channels[i])
+            f = f + nums[i] * df * g
+        with np.errstate(divide="ignore"):
+            return np.log(f) + ell
+
+    def count(self, radius: float) -> Count:
+        """Argument-principle count of closed-loop poles with |s| < radius (both half-planes)."""
+        return count_zeros(self.log_characteristic, circle(0.0, radius))
+
+    # ------------------------------------------------------------------ candidates
+    def _rigid_guesses(self) -> CArray:
+        """Roots of ``J s² d_c + Σ_hub n_i s^rate``: the rigid body and the controller."""
+        J = self.model.system.total_inertia
+        ctrl = self.controller
+        poly = np.polymul([J, 0.0, 0.0], np.asarray(ctrl.den))
+        for i, rate in self._hub:
+            n = np.asarray(ctrl.num[i])
+            poly = np.polyadd(poly, np.polymul(n, [1.0, 0.0]) if rate else n)
+        r = np.roots(poly) if np.asarray(poly).size > 1 else np.zeros(0)
+        return r.astype(complex)
+
+    def _modal_guesses(self, n: int) -> CArray:
+        """Eigenvalues of the loop closed on ``n`` exact modes (no static correction)."""
+        mm = self.model.modal_model(n)
+        return MatrixClosedLoop(mm, self.controller, self.sensors, self.channels)._eigenvalues
+
+    def _polish(self, guesses: CArray) -> CArray:
+        g = np.asarray(guesses, dtype=complex)
+        g = np.where(g.imag < 0, g.conj(), g)
+        g = g[np.abs(g) > 0]
+        if g.size == 0:
+            return g
+        scale = self._scale
+        g = np.where(np.abs(g) < 1e-9 * scale, 1e-9 * scale * (1 + 1j), g)
+        srt = np.sort(np.abs(g))
+        gap = np.diff(srt)
+        spacing = np.min(gap[gap > 0]) if np.any(gap > 0) else scale
+        cap = np.maximum(0.3 * np.abs(g), 0.5 * spacing)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            roots, ok = refine(self.log_characteristic, g, cap)
+        roots = roots[ok & np.isfinite(roots)]
+        roots = np.where(roots.imag < 0, roots.conj(), roots)
+        # a zero on the real axis: snap, and polish along the axis (F is real there)
+        near = np.abs(roots.imag) <= 1e-9 * np.abs(roots)
+        if near.any():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                rr, okr = refine(
+                    self.log_characteristic, roots[near].real.astype(complex), cap[: near.sum()]
+                )
+            roots[near] = np.where(okr, rr.real, roots[near].real)
+        return _unique(roots)
+
+    @property
+    def _scale(self) -> float:
+        return float(self.model.system.frequency_scale)
+
+    def _origin_order(self) -> int:
+        """Multiplicity of the closed-loop pole at s = 0 (structural, e.g. zero gain)."""
+        if "m0" in self._cache:
+            return int(self._cache["m0"])
+        l0 = self.log_characteristic(np.zeros(1, complex))[0]
+        m0 = 0
+        if not np.isfinite(l0.real):  # F(0) = 0 exactly
+            rho = 1e-6 * self._scale
+            c1 = self.count(rho).zeros
+            c2 = self.count(rho / 100).zeros
+            if c1 != c2:
+                raise CertificationError(
+                    "a closed-loop pole lies within 1e-6 ω_ref of the origin besides the ones "
+                    "at it: cannot separate them"
+                )
+            m0 = c1
+        self._cache["m0"] = m0
+        return m0
+
+    # ------------------------------------------------------------------ poles
+    def poles(self, n: int = 20) -> CArray:
+        """The first ``n`` closed-loop poles, Im s ≥ 0, by |s|, certified complete.
+
+        Parameters
+        ----------
+        n
+            How many (≥ 1). Real poles appear once; poles at the origin with their
+            multiplicity.
+
+        Returns
+        -------
+        ndarray of complex
+            rad/s. The certificate (radius and count) is in :meth:`certificate`.
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+            raise ValueError(f"n = {n!r} is out of range: it must be an integer >= 1")
+        poles, _ = self._certified(int(n))
+        return poles[:n]
+
+    def certificate(self, n: int = 20) -> tuple[float, Count]:
+        """``(R, count)``: the radius within which ``poles(n)`` is complete, and its count."""
+        _, cert = self._certified(int(n))
+        return cert
+
+    def _certified(self, n: int) -> tuple[CArray, tuple[float, Count]]:
+        key = f"poles{n}"
+        for k, v in self._cache.items():  # a larger certified set serves smaller n
+            if k.startswith("poles") and int(k[5:]) >= n:
+                return v
+        m0 = self._origin_order()
+        extra = max(8, n // 4)
+        ex = self.model
+        wf = ex.natural_frequencies(n + extra)
+        cands = np.concatenate([1j * wf, self._rigid_guesses(), self.controller.poles()])
+        attempts = [cands]
+        last_err = ""
+        for attempt in range(3):
+            if attempt:
+                attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
+            roots = self._polish(np.concatenate(attempts))
+            try:
+                res = self._check(roots, n, m0)
+            except CertificationError as err:
+                last_err = str(err)
+                continue
+            self._cache[key] = res
+            return res
+        raise CertificationError(
+            f"could not certify the first {n} closed-loop poles of {self.name}: {last_err}"
+        )
+
+    def _check(self, roots: CArray, n: int, m0: int) -> tuple[CArray, tuple[float, Count]]:
+        roots = roots[np.argsort(np.abs(roots), kind="stable")]
+        have = m0 + roots.size
+        if have <= n:
+            raise CertificationError(f"only {have} candidate poles for n = {n}")
+        allp = np.concatenate([np.zeros(m0, complex), roots])
+        mods = np.abs(allp)
+        # the radius: the widest gap in modulus among the candidates just past the n-th
+        lo = max(n - 1, m0)
+        best, radius = -1.0, 0.0
+        for j in range(lo, min(lo + 4, allp.size - 1)):
+            gap = (mods[j + 1] - mods[j]) / mods[j + 1]
+            if gap > best:
+                best, radius = gap, 0.5 * (mods[j] + mods[j + 1])
+        if best <= 1e-9:
+            raise CertificationError("candidate poles too close in modulus to place a contour")
+        inside = allp[mods < radius]
+        expected = int(np.sum(np.where(inside.imag > 0, 2, 1)))
+        count = self.count(radius)
+        if count.zeros != expected:
+            raise CertificationError(
+                f"the argument principle counts {count.zeros} poles with |s| < {radius:.6g} "
+                f"rad/s but {expected} were found"
+            )
+        return inside, (float(radius), count)
+
+    # ------------------------------------------------------------------ stability
+    def stability(self, radius: float | None = None) -> Stability:
+        """Stability: poles certified within ``radius``, and the argument above it.
+
+        Parameters
+        ----------
+        radius
+            rad/s; default: past the first 40 closed-loop poles.
+        """
+        n = 40
+        poles, (R, _) = self._certified(n)
+        while radius is not None and R < radius:
+            n *= 2
+            poles, (R, _) = self._certified(n)
+        allp = np.concatenate([poles, poles[poles.imag > 0].conj()])
+        tol = 64 * np.finfo(float).eps * np.abs(allp)
+        rhp = int(np.sum(allp.real > tol))
+        marginal = int(np.sum(np.abs(allp.real) <= tol))
+        proven, why = self._tail_argument()
+        return Stability(rhp == 0 and proven, rhp, marginal, R, why, proven, poles)
+
+    def _tail_argument(self) -> tuple[bool, str]:
+        """Why no pole with |s| ≥ R has Re s ≥ 0, if a proof is at hand."""
+        ctrl = self.controller
+        collocated = all(ch.kind == "hub_angle" for ch in self.channels)
+        static = ctrl.order == 0
+        gains = [float(np.asarray(n)[-1]) for n in ctrl.num]
+        kp = sum(g for g, ch in zip(gains, self.channels, strict=True) if not ch.rate)
+        kd = sum(g for g, ch in zip(gains, self.channels, strict=True) if ch.rate)
+        if collocated and static and kp >= 0 and kd > 0:
+            return True, (
+                "passivity: hub angle and rate fed back with kp ≥ 0, kd > 0 make the energy "
+                "E = T + V + kp θ²/2 decrease as dE/dt = −kd θ̇², and every mode of one "
+                "appendage moves the hub, so no pole has Re s ≥ 0 at any |s|"
+            )
+        return False, (
+            "not proven above the certified radius: for this loop the count holds for "
+            "|s| < R only (no passivity argument: the sensor is not collocated with the "
+            "torque, or the law is dynamic or has kd ≤ 0)"
+        )
+
+    # ------------------------------------------------------------------ time domain
+    def step_response(
+        self,
+        t: ArrayLike,
+        outputs: tuple[str, ...] = ("hub",),
+        tol: float = 1e-10,
+        max_poles: int = 400,
+    ) -> StepResponse:
+        """Exact unit-step response of the reference by residues at the certified poles.
+
+        ``y_o(t) = T_o(0) + Σ_k c_k e^{p_k t}`` with ``c_k = Res_{p_k} T_o(s)/s``, a complex
+        pair entering as ``2 Re``. ``T_o(0)`` is exact, so the poles left out enter
+        quasi-statically; what they add is ``Σ_{k>n} c_k e^{p_k t}``, bounded by
+        ``Σ_{k>n} |c_k|`` and estimated from a power-law fit of the last residues. The pole
+        count doubles until that bound is below ``tol`` times the response's peak, up to
+        ``max_poles``.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        outputs
+            Output names (``"hub"``, ``"tip"``, ``"moment@0"``, …).
+        tol
+            Relative bound on the omitted poles' contribution.
+        max_poles
+            Most poles summed.
+        """
+        ta = self._check_t(t)
+        names, outs = _outputs(self.model, outputs)
+        if self._origin_order():
+            raise ValueError("the closed loop has a pole at s = 0: its step response is unbounded")
+        n = 24
+        while True:
+            poles = self.poles(n)
+            res = self._residues(poles, outs)
+            t0 = self._dc_gain(poles, outs)
+            y = {}
+            bounds = {}
+            for j, o in enumerate(names):
+                c = res[j]
+                w = np.where(poles.imag > 0, 2.0, 1.0)
+                terms = w[:, None] * c[:, None] * np.exp(np.outer(poles, ta))
+                yo = (t0[j] + terms.sum(axis=0)).real  # real to rounding: conjugate pairs
+                y[o] = yo
+                peak = max(float(np.max(np.abs(yo))), abs(float(t0[j].real)), 1e-300)
+                bounds[o] = _tail_bound(np.abs(w * c)) / peak
+            if max(bounds.values()) <= tol or n >= max_poles:
+                break
+            n = min(2 * n, max_poles)
+        if max(bounds.values()) > tol:
+            warnings.warn(
+                f"step response: the omitted poles may add {max(bounds.values()):.1e} of the "
+                f"peak (tol {tol:.0e}) with {n} poles",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        peaks = {k: max(float(np.max(np.abs(v))), 1e-300) for k, v in y.items()}
+        return StepResponse(
+            ta,
+            y,
+            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
+            {k: bounds[k] * peaks[k] for k in y},
+            int(n),
+        )
+
+    def _residues(self, poles: CArray, outs: tuple[Output, ...]) -> CArray:
+        """``Res_{p} T_o(s)/s`` at each pole, by the trapezoidal rule on a small circle."""
+        allp = np.concatenate([poles, poles.conj(), [0.0]])
+        d = np.abs(poles[:, None] - allp[None, :])
+        d[d == 0] = np.inf
+        rho = 0.25 * d.min(axis=1)
+        m = 32
+        ang = np.exp(2j * np.pi * (np.arange(m) + 0.5) / m)
+        pts = poles[:, None] + rho[:, None] * ang[None, :]
+        out = np.empty((len(outs), poles.size), dtype=complex)
+        for j, o in enumerate(outs):
+            f = self.transfer(pts, o) / pts
+            out[j] = np.mean(f * (pts - poles[:, None]), axis=1)
+        return out
+
+    def _dc_gain(self, poles: CArray, outs: tuple[Output, ...]) -> CArray:
+        """``T_o(0)``: the mean of T_o on a small circle about 0 (exact for analytic T)."""
+        rho = 0.25 * float(np.min(np.abs(poles)))
+        pts = rho * np.exp(2j * np.pi * (np.arange(32) + 0.5) / 32)
+        return np.array([np.mean(self.transfer(pts, o)) for o in outs])
+
+
+def _outputs(model: Model, outputs: Any) -> tuple[tuple[str, ...], tuple[Output, ...]]:
+    """The output names as the user gave them, and the parsed outputs."""
+    items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
+    if not items:
+        raise ValueError("outputs must name at least one output")
+    outs = tuple(Output.parse(o, model.system) for o in items)
+    names = tuple(o if isinstance(o, str) else o.spec for o in items)
+    return names, outs
+
+
+def _ref_units(o: Output) -> str:
+    """Units of a reference-step response: the output's per unit of the reference angle."""
+    return o.units.replace("per unit torque", "per rad of reference")
+
+
+def _tail_bound(mag: FArray) -> float:
+    """Estimate of ``Σ_{k>n} |c_k|`` from a power-law fit to the last third of ``|c_k|``."""
+    k = np.arange(1, mag.size + 1, dtype=float)
+    sel = slice(2 * mag.size // 3, None)
+    mk, kk = mag[sel], k[sel]
+    ok = mk > 0
+    if ok.sum() < 3:
+        return float(mag[-1]) * mag.size
+    slope, icpt = np.polyfit(np.log(kk[ok]), np.log(mk[ok]), 1)
+    q = -slope
+    n = float(mag.size)
+    if q <= 1.05:
+        return float("inf")
+    # ∫_n^∞ A k^{−q} dk = A n^{1−q}/(q − 1), A from the fit; never below the last term
+    return float(max(np.exp(icpt) * n ** (1 - q) / (q - 1), mag[-1]))
+
+
+def _unique(roots: CArray) -> CArray:
+    """Roots with near-duplicates (within 1e-8 relative) merged."""
+    if roots.size == 0:
+        return roots
+    r = roots[np.argsort(np.abs(roots), kind="stable")]
+    keep: list[complex] = []
+    for z in r:
+        if not any(abs(z - k) <= 1e-8 * max(abs(z), 1e-300) for k in keep[-8:]):
+            keep.append(complex(z))
+    return np.asarray(keep, dtype=complex)
+
+
+__all__ = [
+    "ClosedLoop",
+    "ExactClosedLoop",
+    "MatrixClosedLoop",
+    "PoleTable",
+    "Stability",
+    "StepResponse",
+    "closed_loop",
+]

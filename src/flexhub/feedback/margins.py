@@ -1,0 +1,197 @@
+"""Gain, phase and delay margins on the loop gain L(jω), with its jω-axis poles indented.
+
+The undamped structure puts poles of L on the jω axis (the rigid body at 0 and every
+flexible mode). There L passes through infinity, and its phase turns by −180° along the small
+indentation to the right of the pole, as the Nyquist contour does; a crossing of the negative
+real axis there happens at infinite magnitude and is not a finite gain margin. So the axis is
+cut at those poles (certified by mode counting for the exact model) into open intervals on
+which L is analytic; in each, crossings are bracketed on a grid clustered towards both ends
+and then solved to machine precision by Brent's method on the exact L:
+
+* gain crossovers: |L(jω)| = 1; phase margin ``PM = mod(∠L, 360°) − 180°`` (python-control's
+  convention), delay margin ``PM/ω`` where PM > 0;
+* phase crossovers: Im L(jω) = 0 with Re L < 0; gain margin ``1/|L|``;
+* the stability (vector) margin ``min |1 + L(jω)|`` over the range.
+
+An undamped structure crosses |L| = 1 near every resonance, however high, so the crossings
+are listed up to ``omega_max`` (default: past the tenth flexible mode); the headline margins
+are python-control's choices among them (smallest |PM|, the GM nearest 1 on a log scale).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq, minimize_scalar
+
+FArray = NDArray[np.float64]
+
+#: Grid points per interval between consecutive axis poles (clustered towards the ends).
+POINTS_PER_INTERVAL = 96
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of a loop gain, as python-control's ``stability_margins``.
+
+    Parameters
+    ----------
+    gain_margin
+        Headline gain margin (factor; inf if no finite phase crossover).
+    phase_margin
+        Headline phase margin (deg).
+    delay_margin
+        Smallest ``PM/ω_c`` over crossovers with PM > 0 (s); inf if none.
+    stability_margin
+        ``min |1 + L(jω)|`` over the range.
+    phase_crossover
+        ω of the headline gain margin (rad/s; nan if none).
+    gain_crossover
+        ω of the headline phase margin (rad/s; nan if none).
+    gain_crossovers, phase_margins
+        Every gain crossover in the range (rad/s) and its phase margin (deg).
+    phase_crossovers, gain_margins
+        Every phase crossover (rad/s) and its gain margin.
+    axis_poles
+        The jω-axis poles (rad/s) at which L was indented.
+    omega_max
+        Upper end of the range searched (rad/s).
+    """
+
+    gain_margin: float
+    phase_margin: float
+    delay_margin: float
+    stability_margin: float
+    phase_crossover: float
+    gain_crossover: float
+    gain_crossovers: FArray
+    phase_margins: FArray
+    phase_crossovers: FArray
+    gain_margins: FArray
+    axis_poles: FArray
+    omega_max: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain floats and lists (JSON-ready; inf and nan become None)."""
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, np.ndarray):
+                return [clean(x) for x in v.tolist()]
+            v = float(v)
+            return v if np.isfinite(v) else None
+
+        return {k: clean(v) for k, v in self.__dict__.items()}
+
+
+def _grid(a: float, b: float, n: int) -> FArray:
+    """Points in the open interval (a, b), clustered geometrically towards both ends."""
+    u = 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, n + 2)[1:-1]))  # Chebyshev–Lobatto
+    # a second level of clustering: the ends are where L grows without bound
+    u = np.concatenate([u, 10.0 ** -np.arange(3, 13, 1.0), 1.0 - 10.0 ** -np.arange(3, 13, 1.0)])
+    u = np.unique(np.clip(u, 1e-13, 1 - 1e-13))
+    return a + (b - a) * u
+
+
+def margins(loop: Any, omega_max: float | None = None) -> Margins:
+    """The stability margins of ``loop`` (a :class:`~flexhub.feedback.ClosedLoop`).
+
+    Parameters
+    ----------
+    loop
+        The closed loop; its ``loop_gain`` and ``axis_poles`` are used.
+    omega_max
+        Upper end of the range (rad/s); default 1.2 times the tenth flexible frequency (or
+        the model's highest).
+    """
+    model = loop.model
+    if omega_max is None:
+        try:
+            w = model.natural_frequencies(10)
+        except ValueError:
+            w = model.natural_frequencies(None)
+        omega_max = 1.2 * float(w[-1])
+    wmax = float(omega_max)
+    if not (np.isfinite(wmax) and wmax > 0):
+        raise ValueError(f"omega_max = {omega_max!r} is out of range: it must be > 0 (rad/s)")
+    poles = loop.axis_poles(wmax)
+    poles = poles[poles <= wmax]
+    edges = np.unique(np.concatenate([poles, [wmax]]))
+    if edges[0] > 0:
+        edges = np.concatenate([[0.0], edges])
+
+    def lg(w: FArray) -> NDArray[np.complex128]:
+        return np.asarray(loop.loop_gain(1j * np.asarray(w, dtype=float)), dtype=complex)
+
+    wc: list[float] = []
+    wp: list[float] = []
+    sm_best = (np.inf, np.nan)
+    for a, b in itertools.pairwise(edges):
+        lo = a if a > 0 else b * 1e-6  # below the rigid pole at 0: start well inside
+        w = _grid(lo, b, POINTS_PER_INTERVAL)
+        if b == wmax and not np.any(np.isclose(poles, wmax)):
+            w = np.concatenate([w, [wmax]])
+        g = lg(w)
+        ok = np.isfinite(g)
+        w, g = w[ok], g[ok]
+        mag = np.log(np.abs(g))
+        for i in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
+            wc.append(
+                brentq(
+                    lambda x: float(np.log(np.abs(lg(np.array([x]))[0]))),
+                    w[i],
+                    w[i + 1],
+                    xtol=1e-15 * w[i],
+                    rtol=1e-15,
+                )
+            )
+        im = g.imag
+        for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+            if g.real[i] < 0 or g.real[i + 1] < 0:
+                x = brentq(
+                    lambda x: float(lg(np.array([x]))[0].imag),
+                    w[i],
+                    w[i + 1],
+                    xtol=1e-15 * w[i],
+                    rtol=1e-15,
+                )
+                lx = lg(np.array([x]))[0]
+                # L through the origin (a zero of G) is not a crossing of the negative axis
+                ref = max(abs(g[i]), abs(g[i + 1]))
+                if lx.real < 0 and abs(lx) > 1e-9 * ref:
+                    wp.append(x)
+        d = np.abs(1.0 + g)
+        j = int(np.argmin(d))
+        if d[j] < sm_best[0]:
+            lo_j, hi_j = w[max(j - 1, 0)], w[min(j + 1, w.size - 1)]
+            if hi_j > lo_j:
+                r = minimize_scalar(
+                    lambda x: float(np.abs(1.0 + lg(np.array([x]))[0])),
+                    bounds=(lo_j, hi_j),
+                    method="bounded",
+                    options={"xatol": 1e-12 * hi_j},
+                )
+                cand = (min(float(r.fun), float(d[j])), float(r.x))
+            else:
+                cand = (float(d[j]), float(w[j]))
+            sm_best = min(sm_best, cand)
+    wc_a = np.array(sorted(wc))
+    wp_a = np.array(sorted(wp))
+    pm = np.remainder(np.degrees(np.angle(lg(wc_a))), 360.0) - 180.0 if wc_a.size else np.zeros(0)
+    gm = 1.0 / np.abs(lg(wp_a)) if wp_a.size else np.zeros(0)
+    if pm.size:
+        k = int(np.argmin(np.abs(pm)))
+        pm_h, wc_h = float(pm[k]), float(wc_a[k])
+    else:
+        pm_h, wc_h = float("inf"), float("nan")
+    if gm.size:
+        k = int(np.argmin(np.abs(np.log(gm))))
+        gm_h, wp_h = float(gm[k]), float(wp_a[k])
+    else:
+        gm_h, wp_h = float("inf"), float("nan")
+    pos = pm > 0
+    dm = float(np.min(np.radians(pm[pos]) / wc_a[pos])) if pos.any() else float("inf")
+    return Margins(gm_h, pm_h, dm, float(sm_best[0]), wp_h, wc_h, wc_a, pm, wp_a, gm, poles, wmax)

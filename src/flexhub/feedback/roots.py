@@ -1,0 +1,246 @@
+"""Certified zeros of an entire function: argument-principle counting and secant refinement.
+
+The function F is given by its complex logarithm, ``logF(s) = log|F(s)| + i arg F(s)`` on any
+branch, so that it can be evaluated where F itself overflows or underflows (the exact
+closed-loop characteristic function grows like e^{|λ|}).
+
+Counting (the certificate)
+--------------------------
+The number of zeros inside a closed contour Γ is ``(1/2π) Δ_Γ arg F`` (the argument
+principle; F entire, no zero on Γ). The change of argument is summed from principal-value
+increments between consecutive points, which is right as long as the true change over every
+step is below π. Step control makes that checkable:
+
+1. refine the contour until every step changes the argument by at most π/4 and the modulus by
+   at most a factor e, inserting midpoints where it does not;
+2. then verify: halve *every* step once more and require the same total. A skipped winding
+   would need the argument to turn by more than 2π between two points whose halves each
+   turn by under π/4; the verification pass would see it.
+
+A contour that passes within rounding of a zero cannot meet (1) and raises
+:class:`CertificationError`, as does a count that is not within 0.1 of an integer. The
+counts are tested against cases where they must fail (a root list with one root left out).
+
+Refinement
+----------
+Each root is polished by the secant method on F written through its logarithm,
+``s₃ = s₂ − (s₂ − s₁) / (1 − e^{logF(s₁) − logF(s₂)})``: no derivative step to choose, and
+no overflow. Convergence is superlinear (order 1.6); iterations stop at a few ulps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+CArray = NDArray[np.complex128]
+LogF = Callable[[CArray], CArray]
+
+#: Largest change of argument (rad) allowed over one step of the contour.
+MAX_ARG_STEP = np.pi / 4
+#: Largest change of log-modulus allowed over one step.
+MAX_LOG_STEP = 1.0
+
+
+class CertificationError(RuntimeError):
+    """The zeros could not be certified complete (a count failed or disagreed)."""
+
+
+def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return (x + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class Count:
+    """An argument-principle count on a closed contour.
+
+    Parameters
+    ----------
+    zeros
+        The number of zeros inside (an integer).
+    winding
+        The measured total change of argument divided by 2π (close to ``zeros``).
+    points
+        How many points the verified contour used.
+    """
+
+    zeros: int
+    winding: float
+    points: int
+
+
+def count_zeros(
+    logf: LogF,
+    contour: Callable[[NDArray[np.float64]], CArray],
+    n0: int = 256,
+    max_points: int = 2_000_000,
+) -> Count:
+    """Zeros of F inside the closed contour ``t ↦ contour(t)``, t ∈ [0, 1), by step control.
+
+    Parameters
+    ----------
+    logf
+        Complex logarithm of F (any branch at each point).
+    contour
+        Vectorised parametrisation of a positively oriented closed curve, period 1.
+    n0
+        Initial number of points.
+    max_points
+        Refuse (``CertificationError``) rather than refine beyond this.
+    """
+    t = np.linspace(0.0, 1.0, n0, endpoint=False)
+    lf = logf(contour(t))
+    previous = None
+    for _ in range(12):
+        t, lf = _refine_contour(t, lf, logf, contour, max_points)
+        total = float(np.sum(_wrap(np.diff(np.concatenate([lf, lf[:1]])).imag)))
+        w = total / (2 * np.pi)
+        if previous is not None and round(previous) == round(w) and abs(w - round(w)) < 0.1:
+            return Count(round(w), w, int(t.size))
+        previous = w
+        # verification: halve every step; the next pass must give the same count
+        t, lf = _insert(t, lf, np.ones(t.size, dtype=bool), logf, contour)
+        if t.size > max_points:
+            break
+    raise CertificationError(
+        f"the argument count is not stable under refinement (last winding {previous:.3f})"
+    )
+
+
+def _refine_contour(
+    t: NDArray[np.float64],
+    lf: CArray,
+    logf: LogF,
+    contour: Callable[[NDArray[np.float64]], CArray],
+    max_points: int,
+) -> tuple[NDArray[np.float64], CArray]:
+    """Insert midpoints until every step turns by ≤ π/4 and changes log|F| by ≤ 1."""
+    for _ in range(200):
+        dl = np.diff(np.concatenate([lf, lf[:1]]))
+        bad = (np.abs(_wrap(dl.imag)) > MAX_ARG_STEP) | (np.abs(dl.real) > MAX_LOG_STEP)
+        bad |= ~np.isfinite(dl)
+        if not bad.any():
+            return t, lf
+        t, lf = _insert(t, lf, bad, logf, contour)
+        if t.size > max_points:
+            break
+    raise CertificationError(
+        f"the contour needs more than {max_points} points: a zero lies on or very close to it"
+    )
+
+
+def _insert(
+    t: NDArray[np.float64],
+    lf: CArray,
+    where: NDArray[np.bool_],
+    logf: LogF,
+    contour: Callable[[NDArray[np.float64]], CArray],
+) -> tuple[NDArray[np.float64], CArray]:
+    nxt = np.concatenate([t[1:], [1.0]])
+    mid = 0.5 * (t[where] + nxt[where])
+    lm = logf(contour(mid))
+    tt = np.concatenate([t, mid])
+    ll = np.concatenate([lf, lm])
+    order = np.argsort(tt, kind="stable")
+    return tt[order], ll[order]
+
+
+def circle(center: complex, radius: float) -> Callable[[NDArray[np.float64]], CArray]:
+    """The positively oriented circle ``center + radius e^{2πit}``."""
+
+    def z(t: NDArray[np.float64]) -> CArray:
+        return center + radius * np.exp(2j * np.pi * t)
+
+    return z
+
+
+def refine(
+    logf: LogF,
+    guesses: CArray,
+    max_step: NDArray[np.float64] | float,
+    max_iter: int = 80,
+) -> tuple[CArray, NDArray[np.bool_]]:
+    """Polish zeros of F from ``guesses`` by the secant method in log form (vectorised).
+
+    Parameters
+    ----------
+    logf
+        Complex logarithm of F.
+    guesses
+        Starting points.
+    max_step
+        Largest step allowed per iteration (per guess), to stay near the guess.
+    max_iter
+        Iteration limit.
+
+    Returns
+    -------
+    roots, converged
+    """
+    z1 = np.asarray(guesses, dtype=complex).copy()
+    scale = np.maximum(np.abs(z1), 1e-300)
+    cap = np.broadcast_to(np.asarray(max_step, dtype=float), z1.shape).copy()
+    z2 = z1 + 1e-7 * scale * np.exp(0.5j)
+    l1, l2 = logf(z1), logf(z2)
+    done = np.zeros(z1.shape, dtype=bool)
+    for _ in range(max_iter):
+        act = ~done
+        if not act.any():
+            break
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            ratio = np.exp(l1[act] - l2[act])  # F(z1)/F(z2)
+            step = -(z2[act] - z1[act]) / (1.0 - ratio)
+        step = np.where(np.isfinite(step), step, 0.0)
+        big = np.abs(step) > cap[act]
+        step = np.where(big, step / np.abs(np.where(step == 0, 1, step)) * cap[act], step)
+        z3 = z2[act] + step
+        zero = ~np.isfinite(l2[act].real) & (l2[act].real < 0)  # landed exactly on a zero
+        z3 = np.where(zero, z2[act], z3)
+        conv = zero | (np.abs(step) <= 4.0 * np.finfo(float).eps * np.abs(z3))
+        l3 = logf(z3)
+        idx = np.flatnonzero(act)
+        z1[idx], l1[idx] = z2[idx], l2[idx]
+        z2[idx], l2[idx] = z3, l3
+        done[idx[conv]] = True
+    return z2, done
+
+
+def continuous_phase(
+    f: Callable[[NDArray[np.float64]], CArray], x: NDArray[np.float64], max_depth: int = 60
+) -> NDArray[np.float64]:
+    """The continuous argument of f along a path, sampled at ``x`` (ascending).
+
+    Between neighbouring samples the increment is summed over bisected sub-steps until each
+    turns by at most π/4, so a rapid turn between two samples (a lightly damped resonance,
+    or an undamped one seen on a contour shifted off the axis) is followed, not guessed.
+    """
+    xs = np.asarray(x, dtype=float)
+    v = f(xs)
+    ph = np.angle(v)
+    inc = _wrap(np.diff(ph))
+    todo = np.flatnonzero(np.abs(inc) > MAX_ARG_STEP)
+    a, b = xs[todo], xs[todo + 1]
+    pa, pb = ph[todo], ph[todo + 1]
+    owner = todo
+    total = inc.copy()
+    total[todo] = 0.0
+    for _ in range(max_depth):
+        if owner.size == 0:
+            break
+        m = 0.5 * (a + b)
+        pm = np.angle(f(m))
+        a = np.concatenate([a, m])
+        b = np.concatenate([m, b])
+        pa, pb = np.concatenate([pa, pm]), np.concatenate([pm, pb])
+        owner = np.concatenate([owner, owner])
+        d = _wrap(pb - pa)
+        ok = np.abs(d) <= MAX_ARG_STEP
+        np.add.at(total, owner[ok], d[ok])
+        keep = ~ok
+        a, b, pa, pb, owner = a[keep], b[keep], pa[keep], pb[keep], owner[keep]
+    if owner.size:  # unresolved (a zero on the path): take the principal increment
+        np.add.at(total, owner, _wrap(pb - pa))
+    return np.concatenate([[ph[0]], ph[0] + np.cumsum(total)])

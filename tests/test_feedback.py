@@ -1,0 +1,350 @@
+"""Feedback on the exact plant: certified closed-loop poles, stability, margins, locus, steps.
+
+References: an mpmath determinant of the boundary-value problem with the feedback law in the
+hub row (tests/reference.py, written apart from flexhub's numerics); finite elements as
+elements are added; python-control's eigenvalues of a 200-mode reduced closed loop and its
+stability margins; the clamped-hub frequencies as kd → ∞; an mpmath residue sum.
+"""
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import strategies
+from flexhub import (
+    PD,
+    PID,
+    CertificationError,
+    Controller,
+    ExactModel,
+    FiniteElementModel,
+    HubBeam,
+    root_locus,
+)
+from flexhub.feedback import roots
+from reference import SYSTEMS, closed_loop_det_mp, closed_loop_pole_mp
+
+SLOW, FAST = (13.048, 18.27), (500.0, 100.0)
+PD_CHANNELS = [("hub_angle", None, False), ("hub_angle", None, True)]
+
+
+@pytest.fixture(scope="module")
+def mp_poles():
+    """First 20 closed-loop poles from the mpmath determinant, per (system, gains)."""
+    out = {}
+    for name in ("paper", "heavy_tip", "si_steel"):
+        system = SYSTEMS[name]
+        for gains in (SLOW, FAST):
+            ours = ExactModel(system).closed_loop(PD(*gains)).poles(20)
+            ref = [
+                closed_loop_pole_mp(system, p, [1], [[gains[0]], [gains[1]]], PD_CHANNELS)
+                for p in ours
+            ]
+            out[name, gains] = (ours, np.array(ref))
+    return out
+
+
+@pytest.mark.parametrize("name", ["paper", "heavy_tip", "si_steel"])
+@pytest.mark.parametrize("gains", [SLOW, FAST], ids=["slow", "fast"])
+def test_first_20_poles_match_the_mpmath_determinant(mp_poles, name, gains):
+    ours, ref = mp_poles[name, gains]
+    np.testing.assert_allclose(ours, ref, rtol=1e-10, atol=0)
+    # the reference really is a zero of the determinant, and ours is not far from one
+    system = SYSTEMS[name]
+    with mp.workdps(30):
+        near = abs(
+            closed_loop_det_mp(
+                system, ref[3] * (1 + 1e-6), [1], [[gains[0]], [gains[1]]], PD_CHANNELS
+            )
+        )
+        at = abs(closed_loop_det_mp(system, ref[3], [1], [[gains[0]], [gains[1]]], PD_CHANNELS))
+    assert at < 1e-8 * near  # a double-rounded root: |D| ~ eps·|p D′| against 1e-6·|p D′|
+
+
+def test_zero_gain_gives_the_certified_open_loop_poles():
+    m = ExactModel(HubBeam.paper())
+    p = m.closed_loop(PD(0.0, 0.0)).poles(12)
+    assert np.all(p[:2] == 0)  # the rigid-body double pole
+    np.testing.assert_allclose(p[2:].imag, m.natural_frequencies(10), rtol=1e-13)
+    np.testing.assert_allclose(p[2:].real, 0.0, atol=1e-12 * m.natural_frequencies(10)[-1])
+
+
+def test_large_kd_drives_the_poles_to_the_clamped_hub_zeros():
+    m = ExactModel(HubBeam.paper())
+    wc = m.natural_frequencies(6, hub="clamped")
+    gaps = []
+    for kd in (1e3, 1e5, 1e7):
+        p = m.closed_loop(PD(1.0, kd)).poles(12)
+        flex = p[np.abs(p.imag) > 1.0][:6]
+        gaps.append(np.max(np.abs(flex - 1j * wc) / wc))
+    assert gaps[0] > 50 * gaps[1] > 2500 * gaps[2]  # O(1/kd)
+    assert gaps[2] < 1e-5
+
+
+def test_finite_elements_converge_to_the_exact_poles():
+    system = HubBeam.paper()
+    want = ExactModel(system).closed_loop(PD(*FAST)).poles(6)
+    errs = []
+    for e in (6, 12, 24, 48):
+        got = FiniteElementModel(system, e).closed_loop(PD(*FAST)).poles(6)
+        errs.append(np.max(np.abs(got - want) / np.abs(want)))
+    assert np.all(np.diff(errs) < 0) and errs[-1] < 1e-5
+    rate = np.polyfit(np.log([6, 12, 24, 48]), np.log(errs), 1)[0]
+    assert rate < -3.5  # h⁴ for Hermite cubics
+
+
+def test_python_control_200_mode_closed_loop_agrees_on_the_first_10():
+    control = pytest.importorskip("control")
+    system = HubBeam.paper()
+    ex = ExactModel(system)
+    for gains in (SLOW, FAST):
+        plant = ex.to_control(outputs=("hub", "hub_rate"), n_modes=200)
+        k = control.ss(
+            [], [], [], [[gains[0], gains[1]]], inputs=["hub", "hub_rate"], outputs=["u"]
+        )
+        cl = control.feedback(plant, k)
+        ev = cl.poles()
+        ev = ev[ev.imag >= -1e-9]
+        ev = ev[np.argsort(np.abs(ev))][:10]
+        ours = ex.closed_loop(PD(*gains)).poles(10)
+        np.testing.assert_allclose(ours, ev, rtol=1e-7)
+
+
+systems = strategies.systems()
+gains = st.floats(0.01, 1e3)
+
+
+@settings(max_examples=50, deadline=None)
+@given(systems, gains, gains)
+def test_property_positive_pd_is_stable(system, kp, kd):
+    loop = ExactModel(system).closed_loop(PD(kp, kd))
+    p = loop.poles(20)
+    # no pole resolvably in the right half-plane; a mode whose damping is below rounding
+    # (|Re s| < 64 eps |s|, weakly coupled high modes) has an undecidable sign in double
+    # precision, and the passivity argument of stability() covers it
+    assert np.all(p.real < 64 * np.finfo(float).eps * np.abs(p))
+    resolved = np.abs(p.real) > 64 * np.finfo(float).eps * np.abs(p)
+    assert np.all(p.real[resolved] < 0)
+    st_ = loop.stability()
+    assert st_.stable and st_.rhp_poles == 0 and st_.tail_proven
+
+
+@settings(max_examples=20, deadline=None)
+@given(systems, gains, st.floats(-1e2, -1e-2))
+def test_property_negative_kd_reports_the_rhp_poles_it_found(system, kp, kd):
+    st_ = ExactModel(system).closed_loop(PD(kp, kd)).stability()
+    poles = st_.poles
+    weight = np.where(poles.imag > 0, 2, 1)
+    tol = 64 * np.finfo(float).eps * np.abs(poles)
+    assert st_.rhp_poles == int(np.sum(weight[poles.real > tol])) > 0
+    assert not st_.stable and not st_.tail_proven
+
+
+@pytest.mark.parametrize("name", ["paper", "heavy_tip", "si_steel"])
+@pytest.mark.parametrize("kd", [-0.5, -20.0])
+def test_negative_kd_rhp_count_matches_an_independent_contour(name, kd):
+    loop = ExactModel(SYSTEMS[name]).closed_loop(PD(13.048, kd))
+    p = loop.poles(10)
+    r, _ = loop.certificate(10)
+    pos = p.real[p.real > 0]
+    assert pos.size > 0
+    x0 = 0.5 * pos.min()
+
+    def d_contour(t):
+        # the boundary of {Re s > x0, |s| < r}: the arc from angle −α to α, then the line
+        t = np.asarray(t)
+        alpha = np.arccos(x0 / r)
+        arc = r * np.exp(1j * alpha * (4 * t - 1))
+        h = np.sqrt(r * r - x0 * x0)
+        line = x0 + 1j * h * (1 - 4 * (t - 0.5))
+        return np.where(t < 0.5, arc, line)
+
+    count = roots.count_zeros(loop.log_characteristic, d_contour, n0=1024)
+    weight = np.where(p.imag > 0, 2, 1)
+    assert count.zeros == int(np.sum(weight[p.real > x0]))
+
+
+def test_certificate_fails_when_a_pole_is_left_out(monkeypatch):
+    from flexhub.feedback.closed_loop import ExactClosedLoop
+
+    loop = ExactModel(HubBeam.paper()).closed_loop(PD(*FAST))
+    real = ExactClosedLoop._polish
+
+    def lossy(self, guesses):
+        r = real(self, guesses)
+        return np.delete(r, 3)  # lose one pole, whatever the guesses
+
+    monkeypatch.setattr(ExactClosedLoop, "_polish", lossy)
+    with pytest.raises(CertificationError, match="argument principle counts"):
+        loop.poles(10)
+
+
+def test_count_zeros_on_known_functions_and_refuses_a_zero_on_the_contour():
+    zeros = np.array([0.5, -0.3 + 0.2j, -0.3 - 0.2j, 2.0, 0.1j])
+
+    def logf(s):
+        with np.errstate(divide="ignore"):
+            return np.sum(np.log(s[..., None] - zeros), axis=-1)
+
+    assert roots.count_zeros(logf, roots.circle(0, 1.0)).zeros == 4
+    assert roots.count_zeros(logf, roots.circle(0, 3.0)).zeros == 5
+    assert roots.count_zeros(logf, roots.circle(2.0, 0.1)).zeros == 1
+    with pytest.raises(CertificationError):
+        roots.count_zeros(logf, roots.circle(0, 0.5), max_points=20_000)
+
+
+def test_margins_match_python_control_on_a_dense_response():
+    control = pytest.importorskip("control")
+    loop = ExactModel(HubBeam.paper()).closed_loop(PD(*SLOW))
+    mg = loop.margins()
+    # a dense FRD of the same exact loop, below the first flexible mode (5.5 rad/s), where
+    # python-control's spline through the grid is fine enough
+    w = np.geomspace(0.05, 4.0, 20000)
+    frd = control.frd(loop.loop_gain(1j * w), w, smooth=True)
+    _gm, pm, _sm, _wpc, wgc, _wms = control.stability_margins(frd)
+    assert mg.gain_crossover == pytest.approx(wgc, rel=1e-6)
+    assert abs(mg.phase_margin - pm) < 1e-6
+    # delay margin: PM/ω at the bandwidth crossover
+    k = int(np.argmin(np.abs(mg.gain_crossovers - wgc)))
+    assert mg.phase_margins[k] == pytest.approx(mg.phase_margin)
+    assert np.isinf(mg.gain_margin)  # hub PD on the undamped structure: no finite crossing
+
+
+def test_margins_crossovers_are_exact_roots():
+    loop = ExactModel(HubBeam.paper()).closed_loop(PD(*FAST))
+    mg = loop.margins()
+    lg = loop.loop_gain(1j * mg.gain_crossovers)
+    # |L| turns fast near a resonance: a crossover to ~1e-15 in ω is ~1e-9 in |L|
+    np.testing.assert_allclose(np.abs(lg), 1.0, rtol=1e-8)
+    # the crossings bracket the first mode: poles of L are indented, not crossed
+    assert np.all(np.isfinite(mg.phase_margins))
+
+
+def test_root_locus_starts_at_the_open_loop_and_heads_for_the_zeros():
+    m = ExactModel(HubBeam.paper())
+    rl = root_locus(m, PD(*SLOW), np.geomspace(0.01, 300, 30), n=8)
+    assert rl.poles.shape == (30, 8)
+    ol = rl.open_loop
+    assert np.all(ol[:2] == 0)
+    np.testing.assert_allclose(ol[2:].imag, m.natural_frequencies(6), rtol=1e-12)
+    wc = m.natural_frequencies(3, hub="clamped")
+    last = rl.poles[-1]
+    for w in wc:
+        assert np.min(np.abs(last - 1j * w)) / w < 2e-3
+    # every gain's poles are the certified ones
+    np.testing.assert_allclose(
+        np.sort_complex(rl.poles[10]),
+        np.sort_complex(m.closed_loop(PD(*SLOW).scaled(rl.gains[10])).poles(8)),
+    )
+
+
+def test_step_response_matches_an_mpmath_residue_sum():
+    system = HubBeam.paper()
+    kp, kd = SLOW
+    loop = ExactModel(system).closed_loop(PD(kp, kd))
+    t = np.array([0.0, 0.5, 2.0, 6.0, 15.0])
+    resp = loop.step_response(t, outputs=("hub", "tip"))
+    # reference: y(t) = T(0) + Σ w_k Re[c_k e^{p_k t}] with c_k = N(p_k)/(p_k D'(p_k)), D the
+    # mpmath determinant with the law in the hub row and N the Cramer numerator of θ for the
+    # reference entering as kp·r; poles refined in mpmath; 30 poles (the rest add < 1e-12)
+    args = ([1], [[kp], [kd]], PD_CHANNELS)
+    ref = np.zeros(t.size)
+    with mp.workdps(30):
+        for p in loop.poles(30):
+            pm = mp.mpc(closed_loop_pole_mp(system, p, *args))
+            D = lambda z: closed_loop_det_mp(system, z, *args)  # noqa: E731
+            num = closed_loop_det_mp(system, pm, *args, ref=[kp])[1]
+            c = num / (pm * mp.diff(D, pm))
+            w = 2 if abs(p.imag) > 0 else 1
+            ref += np.array([float(mp.re(w * c * mp.exp(pm * ti))) for ti in t])
+    ref += 1.0  # T(0) = 1 for hub PD
+    np.testing.assert_allclose(resp["hub"], ref, atol=1e-8)
+    assert resp["hub"][0] == pytest.approx(0.0, abs=1e-8)  # from rest
+    assert resp["hub"].shape == resp["tip"].shape == t.shape
+    assert resp.tail_bound["hub"] < 1e-8
+
+
+def test_step_response_of_finite_elements_converges_to_exact():
+    system = HubBeam.paper()
+    t = np.linspace(0.0, 8.0, 9)
+    ex = ExactModel(system).closed_loop(PD(*FAST)).step_response(t, outputs=("hub", "tip"))
+    errs = []
+    for e in (4, 8, 16):
+        fe = (
+            FiniteElementModel(system, e)
+            .closed_loop(PD(*FAST))
+            .step_response(t, outputs=("hub", "tip"))
+        )
+        errs.append(np.max(np.abs(fe["tip"] - ex["tip"])) / np.max(np.abs(ex["tip"])))
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-4
+
+
+def test_controllers_state_their_laws_and_realise_them():
+    s = np.array([0.3j, 2 + 5j, 40j])
+    pid = PID(10.0, 2.0, 5.0, tf=0.05)
+    A, B, C, D = pid.realization()
+    n = A.shape[0]
+    g = np.array([(C @ np.linalg.solve(si * np.eye(n) - A, B) + D)[0] for si in s])
+    # input 0 is r, input 1 the sensor: C_r and −C_y
+    np.testing.assert_allclose(g[:, 0], (10 + 2 / s), rtol=1e-12)
+    np.testing.assert_allclose(-g[:, 1], 10 + 2 / s + 5 * s / (0.05 * s + 1), rtol=1e-12)
+    pd = PD(3.0, 4.0)
+    np.testing.assert_allclose(pd.feedback(s), [np.full(3, 3.0), np.full(3, 4.0)])
+    assert "kd ẏ" in pd.law and "ki ∫" in pid.law
+
+
+def test_python_control_controllers():
+    control = pytest.importorskip("control")
+    m = ExactModel(HubBeam.paper())
+    lead = control.tf([18.27, 13.048], [1e-6, 1])  # PD with a very fast roll-off
+    p_tf = m.closed_loop(lead).poles(3)
+    p_pd = m.closed_loop(PD(*SLOW)).poles(3)
+    # derivative on the error instead of the rate: same poles (the reference does not enter)
+    np.testing.assert_allclose(p_tf[:2], p_pd[:2], rtol=1e-4)
+    ss = control.tf2ss(lead)
+    np.testing.assert_allclose(m.closed_loop(ss).poles(3), p_tf, rtol=1e-9)
+    miso = control.ss([], [], [], [[SLOW[0], SLOW[1]]])
+    p_miso = m.closed_loop(miso, sensor=("hub", "hub_rate")).poles(3)
+    np.testing.assert_allclose(p_miso, p_pd, rtol=1e-10)
+
+
+def test_spillover_of_a_reduced_lqg_on_the_exact_plant():
+    control = pytest.importorskip("control")
+    m = ExactModel(HubBeam.paper())
+    red = m.to_control(outputs=("hub",), n_modes=4)
+    K, _, _ = control.lqr(red, np.diag([100.0] + [1.0] * 9), [[1.0]])
+    L, _, _ = control.lqe(red.A, red.B, red.C, np.eye(1), 1e-6 * np.eye(1))
+    Ak = red.A - red.B @ K - L @ red.C
+    ctrl = control.ss(Ak, L, K, 0)  # u = −K x̂ : python-control's negative feedback on y
+    loop = m.closed_loop(ctrl, sensor="hub")
+    p = loop.poles(10)
+    # independent: python-control's closed loop of the same controller on 200 exact modes
+    big = control.feedback(m.to_control(outputs=("hub",), n_modes=200), ctrl).poles()
+    big = big[big.imag >= -1e-9]
+    big = big[np.argsort(np.abs(big))][:10]
+    np.testing.assert_allclose(p, big, rtol=1e-6)
+    own = control.feedback(red, ctrl).poles()
+    assert np.all(own.real < 0)  # stable on the 4-mode model it was designed on
+    verdict = loop.stability()
+    weight = np.where(p.imag > 0, 2, 1)
+    assert int(np.sum(weight[p.real > 0])) <= verdict.rhp_poles
+    assert verdict.stable == (verdict.rhp_poles == 0 and verdict.tail_proven)
+
+
+@pytest.mark.parametrize(
+    ("make", "phrase"),
+    [
+        (lambda: Controller([1.0, 2.0, 3.0], [1.0, 1.0]), "not proper"),
+        (lambda: PD(float("nan"), 1.0), "kp"),
+        (lambda: PID(1.0, 1.0, 1.0, tf=-1.0), "tf"),
+        (lambda: ExactModel().closed_loop(PD(1, 1), sensor="strain@1"), "not understood"),
+        (lambda: ExactModel().closed_loop(PD(1, 1), sensor=("hub", "tip")), "sensor"),
+        (lambda: ExactModel().closed_loop("pd"), "not understood"),
+        (lambda: ExactModel().closed_loop(PD(1, 1)).poles(0), "n = 0"),
+    ],
+)
+def test_bad_input_is_a_value_error(make, phrase):
+    with pytest.raises(ValueError, match=phrase):
+        make()
