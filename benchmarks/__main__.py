@@ -104,7 +104,10 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     exact = ExactModel(system)
     out: dict[str, Any] = {"exact_seconds": {}}
     for n in sizes["modes"]:
-        out["exact_seconds"][str(n)] = timeit(lambda n=n: exact.natural_frequencies(n), repeat)
+        # a fresh model each time: ExactModel remembers the frequencies it has computed
+        out["exact_seconds"][str(n)] = timeit(
+            lambda n=n: ExactModel(system).natural_frequencies(n), repeat
+        )
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)
     fem_rows = []
@@ -123,7 +126,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
                 "rel_error_mode1": float(err[0]),
             }
         )
-    t_ex = timeit(lambda: exact.natural_frequencies(n_fem), repeat)
+    t_ex = timeit(lambda: ExactModel(system).natural_frequencies(n_fem), repeat)
     out.update({"fem_modes": n_fem, "fem": fem_rows, "exact_seconds_fem_modes": t_ex})
     return out
 
@@ -170,6 +173,43 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     }
 
 
+def bench_feedback(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """6. Certified exact closed-loop poles against eigvals of a finite-element closed loop."""
+    system = HubBeam.paper()
+    exact = ExactModel(system)
+    law = flexhub.PD(13.048, 18.27)
+    n = sizes["cl_poles"]
+    t_exact = timeit(lambda: ExactModel(system).closed_loop(law).poles(n), repeat)  # no cache
+    loop = exact.closed_loop(law)
+    p_ex = loop.poles(n)
+    radius, count = loop.certificate(n)
+    fe = FiniteElementModel(system, sizes["cl_elements"]).closed_loop(law)
+    A = fe._matrices(())[0]
+    t_eig = timeit(lambda: np.linalg.eigvals(A), repeat)
+    k = min(n, A.shape[0] // 2 - 2)
+    p_fe = fe.poles(k)
+    err = np.abs(p_fe - p_ex[:k]) / np.abs(p_ex[:k])
+    t_margins = timeit(lambda: ExactModel(system).closed_loop(law).margins(), repeat)
+    logf = loop.log_characteristic
+    pts = p_ex * (1 + 1e-3)
+    t_eval = timeit(lambda: logf(pts), repeat)
+    return {
+        "poles": n,
+        "exact_seconds": t_exact,
+        "certified_radius_rad_s": radius,
+        "zeros_counted": count.zeros,
+        "contour_points": count.points,
+        "fe_elements": sizes["cl_elements"],
+        "fe_states": int(A.shape[0]),
+        "fe_eigvals_seconds": t_eig,
+        "fe_max_rel_error": float(err.max()),
+        "fe_rel_error_pole2": float(err[1]) if err.size > 1 else float("nan"),
+        "margins_seconds": t_margins,
+        "one_evaluation_seconds": t_eval,
+        "ratio_to_one_evaluation": t_exact / t_eval,
+    }
+
+
 FULL = {
     "frf_points": 2000,
     "frf_big": 1_000_000,
@@ -179,6 +219,8 @@ FULL = {
     "am": [20, 100, 200],
     "defl_x": 100,
     "defl_w": 10_000,
+    "cl_poles": 100,
+    "cl_elements": 100,
 }
 SMOKE = {
     "frf_points": 50,
@@ -189,6 +231,8 @@ SMOKE = {
     "am": [5, 10],
     "defl_x": 5,
     "defl_w": 20,
+    "cl_poles": 10,
+    "cl_elements": 10,
 }
 
 
@@ -227,8 +271,24 @@ def markdown(res: dict[str, Any]) -> str:
         f"| 5. deflection, {d['positions']} x × {d['frequencies']} ω | "
         f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s) | | |"
     )
+    fb = res["feedback"]
+    lines.append(
+        f"| 6. first {fb['poles']} exact closed-loop poles, PD, certified | "
+        f"{1e3 * fb['exact_seconds']:.1f} ms ({fb['zeros_counted']} zeros counted, "
+        f"{fb['contour_points']} contour points) | `numpy.linalg.eigvals`, FE E="
+        f"{fb['fe_elements']} closed loop ({fb['fe_states']} states): "
+        f"{1e3 * fb['fe_eigvals_seconds']:.1f} ms, max error {fb['fe_max_rel_error']:.1e} | "
+        f"{fb['fe_eigvals_seconds'] / fb['exact_seconds']:.3g}× |"
+    )
+    lines.append(
+        f"| 6. margins on the exact loop gain (21 crossovers to 10 modes) | "
+        f"{1e3 * fb['margins_seconds']:.1f} ms | | |"
+    )
     lines += [
         "",
+        f"Closed-loop poles: {fb['ratio_to_one_evaluation']:.0f}× the cost of one evaluation "
+        f"of log F at the {fb['poles']} poles (the floor of any method that evaluates F: "
+        "secant steps plus the argument-principle contour).",
         f"Accuracy of the 20-mode assumed-modes model against exact on grid 1: median relative "
         f"error {f['assumed_modes_rel_error_median']:.1e}, max {f['assumed_modes_rel_error_max']:.1e}.",  # noqa: E501
         f"Exact θ/u at {f['big_points']} points on s = jω: {f['exact_points_per_s_at_big']:.3g} "
@@ -254,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         ("assumed_modes", lambda: bench_assumed_modes(sizes, repeat)),
         ("paper_seconds", lambda: bench_paper(1 if args.smoke else 3)),
         ("deflection", lambda: bench_deflection(sizes, repeat)),
+        ("feedback", lambda: bench_feedback(sizes, repeat)),
     ]
     for key, func in steps:
         print(f"running {key} ...", file=sys.stderr, flush=True)

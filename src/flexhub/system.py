@@ -1,5 +1,8 @@
 """The physical model: a rigid hub, an Euler–Bernoulli appendage and a tip body.
 
+The seed's Eqs. 1–5 (kinematics, energies), its rigid-body inertia J of Eq. 8, and its
+Table 1 (:meth:`HubBeam.paper`).
+
 All quantities are plain floats in one consistent unit system (the paper's Table 1 is in
 slug–ft–s with forces in lbf). Nothing in the numerical core depends on the choice of units.
 """

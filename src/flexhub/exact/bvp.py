@@ -1,5 +1,8 @@
 """The hub–beam–tip boundary-value problem at one complex frequency, in two bases.
 
+These are the seed's equations of motion and boundary conditions, Laplace-transformed
+(Eqs. 6–7 and 10–11), in the absolute deflection w = ȳ + (r + x)θ of the errata.
+
 Unknowns are the four coefficients of the beam solution and the hub angle θ; the five
 equations are the two root conditions ``w(0) = rθ, w'(0) = θ``, the two tip conditions
 (shear against the tip mass, moment against the tip inertia) and the hub's equation of motion

@@ -88,10 +88,10 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     lo, up = lo[:n], up[:n]
     if lo.size < n or not np.array_equal(clo[:n], np.arange(n)):
         raise RuntimeError("mode counting is inconsistent")  # pragma: no cover
-    return _refine(lambda lam: _char(dims, lam, hub), lo, up)
+    return refine_brackets(lambda lam: _char(dims, lam, hub), lo, up)
 
 
-def _refine(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
+def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
     """The sign change of f in each bracket [lo, up], to the last bit.
 
     Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step

@@ -1,4 +1,7 @@
-"""The exact transfer functions θ̄/ū and ȳ(x)/ū at any complex s.
+"""The exact transfer functions θ̄/ū and ȳ(x)/ū at any complex s (the seed's Eqs. 8–11, 30–33).
+
+The seed's Eq. 31 (θ̄/ū) and Eq. 33 (ȳ/ū) are computed here without its closed form's
+cancellation; :mod:`flexhub.exact.gss` keeps that closed form as printed (corrected).
 
 Formulation (and why)
 ---------------------
@@ -108,6 +111,7 @@ class ExactModel(Model):
         self._wref = sysm.frequency_scale
         self._L = sysm.length
         self._EI = sysm.bending_stiffness
+        self._lambda_cache: dict[tuple[int, str], NDArray[np.float64]] = {}
 
     @property
     def name(self) -> str:
@@ -309,8 +313,18 @@ class ExactModel(Model):
         """
         if n is None:
             raise ValueError("n = None: the exact model has infinitely many modes; give n >= 1")
-        lam = natural_lambdas(self._dims, check_count(n), check_hub(hub))
-        return self._wref * lam**2
+        return self._wref * self._lambdas(check_count(n), check_hub(hub)) ** 2
+
+    def _lambdas(self, n: int, hub: Hub) -> NDArray[np.float64]:
+        """Certified wavenumbers, remembered per (n, hub): the system is frozen."""
+        key = (n, hub)
+        if key not in self._lambda_cache:
+            if len(self._lambda_cache) > 32:
+                self._lambda_cache.clear()
+            lam = natural_lambdas(self._dims, n, hub)
+            lam.setflags(write=False)
+            self._lambda_cache[key] = lam
+        return self._lambda_cache[key]
 
     def mode_count(self, omega: ArrayLike, hub: Hub = "free") -> Any:
         """How many flexible natural frequencies lie strictly below ω (Wittrick–Williams).

@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exact.transfer import ExactModel
 from ..lti.frequency_response import FrequencyResponse
-from ..model import Model, Output
+from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
 from .roots import CertificationError, Count, circle, continuous_phase, count_zeros, refine
@@ -248,8 +248,13 @@ class ClosedLoop(ABC):
         sa = np.asarray(s, dtype=complex)
         c = self.controller.feedback(sa)
         total = np.zeros(sa.shape, dtype=complex)
+        base: dict[tuple[str, float | None], CArray] = {}  # a rate channel reuses its value's
         for ci, ch in zip(c, self.channels, strict=True):
-            total = total + ci * self.model.transfer(sa, ch)
+            key = (ch.kind, ch.x)
+            if key not in base:
+                base[key] = self.model.transfer(sa, Output(ch.kind, ch.x))
+            g = times_s(sa, base[key]) if ch.rate else base[key]
+            total = total + ci * g
         return total
 
     def sensitivity(self, s: ArrayLike) -> CArray:

@@ -6,7 +6,8 @@ indentation to the right of the pole, as the Nyquist contour does; a crossing of
 real axis there happens at infinite magnitude and is not a finite gain margin. So the axis is
 cut at those poles (certified by mode counting for the exact model) into open intervals on
 which L is analytic; in each, crossings are bracketed on a grid clustered towards both ends
-and then solved to machine precision by Brent's method on the exact L:
+and then solved to machine precision on the exact L, all brackets at once, by the
+safeguarded Illinois iteration that refines the natural frequencies:
 
 * gain crossovers: |L(jω)| = 1; phase margin ``PM = mod(∠L, 360°) − 180°`` (python-control's
   convention), delay margin ``PM/ω`` where PM > 0;
@@ -26,12 +27,14 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import minimize_scalar
+
+from ..exact.modes import refine_brackets
 
 FArray = NDArray[np.float64]
 
 #: Grid points per interval between consecutive axis poles (clustered towards the ends).
-POINTS_PER_INTERVAL = 96
+POINTS_PER_INTERVAL = 40
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,13 @@ def _grid(a: float, b: float, n: int) -> FArray:
     return a + (b - a) * u
 
 
+def _solve(f: Any, lo: FArray, up: FArray) -> FArray:
+    """The sign change of f in every bracket [lo, up] at once, to the last bit."""
+    if lo.size == 0:
+        return np.zeros(0)
+    return refine_brackets(lambda x: np.asarray(f(x), dtype=float), lo, up)
+
+
 def margins(loop: Any, omega_max: float | None = None) -> Margins:
     """The stability margins of ``loop`` (a :class:`~flexhub.feedback.ClosedLoop`).
 
@@ -126,60 +136,51 @@ def margins(loop: Any, omega_max: float | None = None) -> Margins:
     def lg(w: FArray) -> NDArray[np.complex128]:
         return np.asarray(loop.loop_gain(1j * np.asarray(w, dtype=float)), dtype=complex)
 
-    wc: list[float] = []
-    wp: list[float] = []
-    sm_best = (np.inf, np.nan)
+    # bracket on the grids of every interval at once, then solve all brackets together
+    grids = []
     for a, b in itertools.pairwise(edges):
         lo = a if a > 0 else b * 1e-6  # below the rigid pole at 0: start well inside
         w = _grid(lo, b, POINTS_PER_INTERVAL)
         if b == wmax and not np.any(np.isclose(poles, wmax)):
             w = np.concatenate([w, [wmax]])
-        g = lg(w)
-        ok = np.isfinite(g)
-        w, g = w[ok], g[ok]
-        mag = np.log(np.abs(g))
-        for i in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
-            wc.append(
-                brentq(
-                    lambda x: float(np.log(np.abs(lg(np.array([x]))[0]))),
-                    w[i],
-                    w[i + 1],
-                    xtol=1e-15 * w[i],
-                    rtol=1e-15,
-                )
-            )
-        im = g.imag
-        for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
-            if g.real[i] < 0 or g.real[i + 1] < 0:
-                x = brentq(
-                    lambda x: float(lg(np.array([x]))[0].imag),
-                    w[i],
-                    w[i + 1],
-                    xtol=1e-15 * w[i],
-                    rtol=1e-15,
-                )
-                lx = lg(np.array([x]))[0]
-                # L through the origin (a zero of G) is not a crossing of the negative axis
-                ref = max(abs(g[i]), abs(g[i + 1]))
-                if lx.real < 0 and abs(lx) > 1e-9 * ref:
-                    wp.append(x)
-        d = np.abs(1.0 + g)
-        j = int(np.argmin(d))
-        if d[j] < sm_best[0]:
-            lo_j, hi_j = w[max(j - 1, 0)], w[min(j + 1, w.size - 1)]
-            if hi_j > lo_j:
-                r = minimize_scalar(
-                    lambda x: float(np.abs(1.0 + lg(np.array([x]))[0])),
-                    bounds=(lo_j, hi_j),
-                    method="bounded",
-                    options={"xatol": 1e-12 * hi_j},
-                )
-                cand = (min(float(r.fun), float(d[j])), float(r.x))
-            else:
-                cand = (float(d[j]), float(w[j]))
-            sm_best = min(sm_best, cand)
-    wc_a = np.array(sorted(wc))
-    wp_a = np.array(sorted(wp))
+        grids.append(w)
+    w_all = np.concatenate(grids)
+    g_all = lg(w_all)
+    seg = np.concatenate([np.full(w.size, i) for i, w in enumerate(grids)])
+    ok = np.isfinite(g_all)
+    same = (seg[:-1] == seg[1:]) & ok[:-1] & ok[1:]  # neighbours within one interval
+    mag = np.log(np.abs(np.where(ok, g_all, 1.0)))
+    i_c = np.flatnonzero(same & (np.sign(mag[:-1]) * np.sign(mag[1:]) < 0))
+    im = g_all.imag
+    neg = (g_all.real[:-1] < 0) | (g_all.real[1:] < 0)
+    i_p = np.flatnonzero(same & neg & (np.sign(im[:-1]) * np.sign(im[1:]) < 0))
+    # both kinds of crossing in one vectorised solve: log|L| = 0 first, then Im L = 0
+    nc = i_c.size
+
+    def crossing(x: FArray) -> FArray:
+        v = lg(x)
+        return np.concatenate([np.log(np.abs(v[:nc])), v[nc:].imag])
+
+    both = _solve(crossing, w_all[np.r_[i_c, i_p]], w_all[np.r_[i_c, i_p] + 1])
+    wc_a, wp_a = both[:nc], both[nc:]
+    if wp_a.size:
+        lp = lg(wp_a)
+        ref = np.maximum(np.abs(g_all[i_p]), np.abs(g_all[i_p + 1]))
+        # L through the origin (a zero of G) is not a crossing of the negative real axis
+        wp_a = wp_a[(lp.real < 0) & (np.abs(lp) > 1e-9 * ref)]
+    d = np.where(ok, np.abs(1.0 + g_all), np.inf)
+    j = int(np.argmin(d))
+    sm_best = (float(d[j]), float(w_all[j]))
+    lo_j, hi_j = w_all[max(j - 1, 0)], w_all[min(j + 1, w_all.size - 1)]
+    if hi_j > lo_j and seg[max(j - 1, 0)] == seg[min(j + 1, w_all.size - 1)]:
+        r = minimize_scalar(
+            lambda x: float(np.abs(1.0 + lg(np.array([x]))[0])),
+            bounds=(lo_j, hi_j),
+            method="bounded",
+            options={"xatol": 1e-12 * hi_j},
+        )
+        sm_best = min(sm_best, (float(r.fun), float(r.x)))
+    wc_a, wp_a = np.sort(wc_a), np.sort(wp_a)
     pm = np.remainder(np.degrees(np.angle(lg(wc_a))), 360.0) - 180.0 if wc_a.size else np.zeros(0)
     gm = 1.0 / np.abs(lg(wp_a)) if wp_a.size else np.zeros(0)
     if pm.size:
