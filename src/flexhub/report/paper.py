@@ -78,7 +78,7 @@ def _band(
 
 
 def compute(system: HubBeam | None = None, progress: Progress | None = None) -> PaperResults:
-    """Every number of the reproduction, from the models."""
+    """Every number of the reproduction, from the models (one named step per part)."""
     say = progress or (lambda _msg: None)
     sysm = HubBeam.paper() if system is None else system
     exact = ExactModel(sysm)
@@ -87,10 +87,34 @@ def compute(system: HubBeam | None = None, progress: Progress | None = None) -> 
         am = AssumedModesModel(sysm, SEED_N_MODES)
     fem = FiniteElementModel(sysm, FEM_ELEMENTS)
     gss = GSS(sysm)
-
-    say("Figs. 2-3: GSS closed form against RK45 integration")
     w_ex = exact.natural_frequencies(6)
     jw = float(np.sqrt(w_ex[0] * w_ex[1]))  # between modes 1 and 2, on s = jω
+
+    say("Figs. 2-3: GSS closed form against RK45 integration")
+    checks, seed_z3, fundamental = _gss_checks(gss, jw)
+    say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
+    responses = _responses(exact, am, fem, w_ex)
+    say("Table 2: natural frequencies")
+    table2 = _table2(w_ex, am, fem)
+    clamped = exact.natural_frequencies(6, hub="clamped")
+    say("Convergence of assumed modes and finite elements")
+    conv = {
+        "assumed-modes": convergence(sysm, "assumed-modes", [6, 8, 10, 15, 20, 30, 40, 60, 80], 6),
+        "fem": convergence(sysm, "fem", [3, 4, 6, 8, 12, 16, 24, 32, 48, 64], 6),
+    }
+    res = PaperResults(
+        sysm, checks, seed_z3, fundamental, responses, table2, clamped, conv, jw_omega=jw
+    )
+    res.claims = _claims(res, gss)
+    return res
+
+
+def _gss_checks(
+    gss: GSS, jw: float
+) -> tuple[
+    dict[str, PaperCheck], dict[str, NDArray[np.complex128]], dict[str, NDArray[np.float64]]
+]:
+    """Figs. 2–3 at μ² = 4 and on s = jω, the printed form's z₃, and f(x) three ways."""
     checks = {"real": gss.paper_check(2.0, 0.1), "jw": gss.paper_check(1j * jw, 0.1)}
     seed_z3 = {k: gss.states_seed(c.s, c.x, c.theta)[2] for k, c in checks.items()}
     beta = complex(gss.beta(1j * jw))
@@ -101,8 +125,13 @@ def compute(system: HubBeam | None = None, progress: Progress | None = None) -> 
         "seed": fundamental_seed(beta, xs).real,
         "expm": _expm_f(beta, xs),
     }
+    return checks, seed_z3, fundamental
 
-    say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
+
+def _responses(
+    exact: ExactModel, am: AssumedModesModel, fem: FiniteElementModel, w_ex: NDArray[np.float64]
+) -> dict[str, dict[str, list[FrequencyResponse]]]:
+    """Figs. 4–6: tip and hub responses of the three models on bands refined at resonances."""
     peaks = np.concatenate(
         [
             w_ex,
@@ -116,17 +145,22 @@ def compute(system: HubBeam | None = None, progress: Progress | None = None) -> 
         "mode2": _band(0.85 * w_ex[1], 1.15 * w_ex[1], peaks),
         "modes3to6": _band(0.7 * w_ex[2], 1.2 * w_ex[5], peaks, 3000),
     }
-    responses: dict[str, dict[str, list[FrequencyResponse]]] = {}
-    for band, omega in bands.items():
-        responses[band] = {
+    return {
+        band: {
             out: [m.frequency_response(omega, out) for m in (exact, am, fem)]
             for out in ("tip", "hub")
         }
+        for band, omega in bands.items()
+    }
 
-    say("Table 2: natural frequencies")
+
+def _table2(
+    w_ex: NDArray[np.float64], am: AssumedModesModel, fem: FiniteElementModel
+) -> list[dict[str, float]]:
+    """Table 2: the seed's values beside assumed modes, finite elements and exact."""
     w_am = am.natural_frequencies(6)
     w_fem = fem.natural_frequencies(6)
-    table2 = [
+    return [
         {
             "mode": k + 1,
             "seed_table2": SEED_TABLE2[k],
@@ -139,18 +173,6 @@ def compute(system: HubBeam | None = None, progress: Progress | None = None) -> 
         }
         for k in range(6)
     ]
-    clamped = exact.natural_frequencies(6, hub="clamped")
-
-    say("Convergence of assumed modes and finite elements")
-    conv = {
-        "assumed-modes": convergence(sysm, "assumed-modes", [6, 8, 10, 15, 20, 30, 40, 60, 80], 6),
-        "fem": convergence(sysm, "fem", [3, 4, 6, 8, 12, 16, 24, 32, 48, 64], 6),
-    }
-    res = PaperResults(
-        sysm, checks, seed_z3, fundamental, responses, table2, clamped, conv, jw_omega=jw
-    )
-    res.claims = _claims(res, gss)
-    return res
 
 
 def _expm_f(beta: complex, x: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -74,9 +74,26 @@ def write_report(res: PaperResults, out: str | Path, progress: Progress | None =
 
 
 def _write_all(res: PaperResults, d: Path) -> list[Block]:
+    """Every figure, table and data file of the report into ``d``; the page as blocks."""
+    blocks = _intro(res, d)
+    section, errors = _figs_2_3(res, d)
+    blocks += section
+    blocks += _figs_4_6(res, d)
+    blocks += _table2(res, d)
+    blocks += _convergence(res, d)
+    _results_json(res, d, errors)
+    return blocks
+
+
+def _units(res: PaperResults) -> tuple[str, str]:
+    """Display units of length and torque (the seed's when the system says so)."""
+    u = res.system.units
+    return ("ft" if "ft" in u else "length"), ("lbf·ft" if "lbf" in u else "torque")
+
+
+def _intro(res: PaperResults, d: Path) -> list[Block]:
+    """Title, parameters at full precision, and the seed's claims with their verdicts."""
     sysm = res.system
-    lu = "ft" if "ft" in sysm.units else "length"
-    tu = "lbf·ft" if "lbf" in sysm.units else "torque"
     blocks: list[Block] = [
         ("h1", "flexhub: reproduction of Elgohary & Turner's numerical example"),
         (
@@ -123,9 +140,13 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
         verdict = "holds" if c.holds else "does not hold"
         blocks.append(("p", f"**Claim** — “{c.quote}” — **{verdict}.** {c.evidence}"))
     _json(d / "claims.json", [c.__dict__ for c in res.claims])
+    return blocks
 
-    # --- Figs. 2-3 ---------------------------------------------------------------------
-    blocks.append(("h2", "Figs. 2–3: GSS closed form against numerical integration"))
+
+def _figs_2_3(res: PaperResults, d: Path) -> tuple[list[Block], dict[str, float]]:
+    """Figs. 2–3: the GSS closed form against RK45, with the printed form on s = jω."""
+    lu, _ = _units(res)
+    blocks: list[Block] = [("h2", "Figs. 2–3: GSS closed form against numerical integration")]
     real, jw = res.checks["real"], res.checks["jw"]
     fig = plotting.z3_plot(real, res.seed_z3["real"], "z₃(x) at μ² = 4, θ̄ = 0.1 (Fig. 2)", lu)[0]
     plotting.save(fig, str(d / "fig2_z3.png"))
@@ -190,8 +211,13 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
         ),
     ]
 
-    # --- Figs. 4-6 -----------------------------------------------------------------------
-    blocks.append(("h2", "Figs. 4–6: frequency responses, exact against approximations"))
+    return blocks, {"real_s": err_r, "jw": err_j, "printed_form_jw": seed_j}
+
+
+def _figs_4_6(res: PaperResults, d: Path) -> list[Block]:
+    """Figs. 4–6: exact, assumed-modes and finite-element frequency responses."""
+    lu, tu = _units(res)
+    blocks: list[Block] = [("h2", "Figs. 4–6: frequency responses, exact against approximations")]
     blocks.append(
         (
             "p",
@@ -225,8 +251,12 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
                 data += [fr.response.real, fr.response.imag]
         _csv(d / f"frf_{band}.csv", header, zip(*data, strict=True))
 
-    # --- Table 2 ---------------------------------------------------------------------------
-    blocks.append(("h2", "Table 2: natural frequencies (rad/s)"))
+    return blocks
+
+
+def _table2(res: PaperResults, d: Path) -> list[Block]:
+    """Table 2: the seed's frequencies beside assumed modes, finite elements and exact."""
+    blocks: list[Block] = [("h2", "Table 2: natural frequencies (rad/s)")]
     cols2 = list(res.table2[0].keys())
     _csv(d / "table2.csv", cols2, ([row[c] for c in cols2] for row in res.table2))
     _json(d / "table2.json", res.table2)
@@ -267,8 +297,12 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
     )
     _json(d / "clamped_frequencies.json", [float(w) for w in res.clamped])
 
-    # --- convergence -------------------------------------------------------------------
-    blocks.append(("h2", "Convergence of the approximations"))
+    return blocks
+
+
+def _convergence(res: PaperResults, d: Path) -> list[Block]:
+    """Convergence of both approximations towards the exact frequencies."""
+    blocks: list[Block] = [("h2", "Convergence of the approximations")]
     am, fe = res.convergence["assumed-modes"], res.convergence["fem"]
     fig = plotting.convergence_plot(
         [am, fe], ["number of assumed modes N", "number of finite elements E"]
@@ -290,22 +324,22 @@ def _write_all(res: PaperResults, d: Path) -> list[Block]:
         ),
         ("pre", str(am) + "\n\n" + str(fe)),
     ]
+    return blocks
+
+
+def _results_json(res: PaperResults, d: Path, errors: dict[str, float]) -> None:
+    """results.json: the system, Table 2, the clamped frequencies, Figs. 2–3 and the claims."""
     _json(
         d / "results.json",
         {
-            "system": sysm.to_dict(),
+            "system": res.system.to_dict(),
             "flexhub_version": __version__,
             "table2": res.table2,
             "clamped_frequencies_rad_s": [float(w) for w in res.clamped],
-            "figs_2_3_max_relative_error": {
-                "real_s": err_r,
-                "jw": err_j,
-                "printed_form_jw": seed_j,
-            },
+            "figs_2_3_max_relative_error": errors,
             "claims": [c.__dict__ for c in res.claims],
         },
     )
-    return blocks
 
 
 def _markdown(blocks: list[Block]) -> str:
