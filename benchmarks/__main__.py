@@ -182,7 +182,8 @@ def bench_feedback(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     t_exact = timeit(lambda: ExactModel(system).closed_loop(law).poles(n), repeat)  # no cache
     loop = exact.closed_loop(law)
     p_ex = loop.poles(n)
-    radius, count = loop.certificate(n)
+    cert = loop.certificate(n)
+    radius, count = cert.radius, cert.count
     fe = FiniteElementModel(system, sizes["cl_elements"]).closed_loop(law)
     A = fe._matrices(())[0]
     t_eig = timeit(lambda: np.linalg.eigvals(A), repeat)

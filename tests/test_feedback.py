@@ -142,18 +142,13 @@ def test_property_negative_kd_reports_the_rhp_poles_it_found(system, kp, kd):
     assert not st_.stable and not st_.tail_proven
 
 
-@pytest.mark.parametrize("name", ["paper", "heavy_tip", "si_steel"])
-@pytest.mark.parametrize("kd", [-0.5, -20.0])
-def test_negative_kd_rhp_count_matches_an_independent_contour(name, kd):
-    loop = ExactModel(SYSTEMS[name]).closed_loop(PD(13.048, kd))
-    p = loop.poles(10)
-    r, _ = loop.certificate(10)
-    pos = p.real[p.real > 0]
-    assert pos.size > 0
-    x0 = 0.5 * pos.min()
+def _right_count(loop, cert):
+    """Argument-principle count on {Re s > x0, |s| < R}, x0 half the least positive Re."""
+    p, r = cert.poles, cert.radius
+    x0 = 0.5 * p.real[p.real > 0].min()
 
     def d_contour(t):
-        # the boundary of {Re s > x0, |s| < r}: the arc from angle −α to α, then the line
+        # the boundary: the arc from angle −α to α (cos α = x0/r), then the line down
         t = np.asarray(t)
         alpha = np.arccos(x0 / r)
         arc = r * np.exp(1j * alpha * (4 * t - 1))
@@ -161,9 +156,37 @@ def test_negative_kd_rhp_count_matches_an_independent_contour(name, kd):
         line = x0 + 1j * h * (1 - 4 * (t - 0.5))
         return np.where(t < 0.5, arc, line)
 
-    count = roots.count_zeros(loop.log_characteristic, d_contour, n0=1024)
     weight = np.where(p.imag > 0, 2, 1)
-    assert count.zeros == int(np.sum(weight[p.real > x0]))
+    found = int(np.sum(weight[p.real > x0]))
+    return roots.count_zeros(loop.log_characteristic, d_contour, n0=1024).zeros, found
+
+
+@settings(max_examples=15, deadline=None)
+@given(systems, gains, st.floats(-1e2, -1e-2))
+def test_property_certified_rhp_poles_match_an_independent_contour(system, kp, kd):
+    loop = ExactModel(system).closed_loop(PD(kp, kd))
+    # only poles whose real part is resolved (> 1e3 eps |s|) can be separated from a line
+    poles = loop.poles(40)
+    resolved = np.abs(poles.real) > 1e3 * np.finfo(float).eps * np.abs(poles)
+    m = min(int(np.argmin(resolved)) if not resolved.all() else poles.size, 10)
+    if m < 2:
+        return
+    cert = loop.certificate(m)
+    p = cert.poles  # every pole within the radius: can be a few more than m
+    if not np.all(np.abs(p.real) > 1e3 * np.finfo(float).eps * np.abs(p)) or not np.any(p.real > 0):
+        return
+    counted, found = _right_count(loop, cert)
+    assert counted == found
+
+
+@pytest.mark.parametrize("name", ["paper", "heavy_tip", "si_steel"])
+@pytest.mark.parametrize("kd", [-0.5, -20.0])
+def test_negative_kd_rhp_count_matches_an_independent_contour(name, kd):
+    loop = ExactModel(SYSTEMS[name]).closed_loop(PD(13.048, kd))
+    cert = loop.certificate(10)
+    assert np.any(cert.poles.real > 0)
+    counted, found = _right_count(loop, cert)
+    assert counted == found
 
 
 def test_certificate_fails_when_a_pole_is_left_out(monkeypatch):

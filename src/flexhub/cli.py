@@ -273,7 +273,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
             "poles": table.rows(),
             "certificate": None
             if cert is None
-            else {"radius_rad_s": cert[0], "zeros_inside": cert[1].zeros},
+            else {"radius_rad_s": cert.radius, "zeros_inside": cert.count.zeros},
             "stability": {
                 "stable": stab.stable,
                 "rhp_poles": stab.rhp_poles,
@@ -289,8 +289,8 @@ def cmd_loop(args: argparse.Namespace) -> int:
     print(f"law: {loop.controller.law}")
     if cert is not None:
         print(
-            f"closed-loop poles, certified complete for |s| < {cert[0]:.6g} rad/s "
-            f"(argument principle: {cert[1].zeros} zeros inside, both half-planes)"
+            f"closed-loop poles, certified complete for |s| < {cert.radius:.6g} rad/s "
+            f"(argument principle: {cert.count.zeros} zeros inside, both half-planes)"
         )
     else:
         print("closed-loop poles: eigenvalues of the closed-loop matrix")

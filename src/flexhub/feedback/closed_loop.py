@@ -179,6 +179,25 @@ class Stability:
 
 
 @dataclass(frozen=True)
+class Certificate:
+    """Closed-loop poles certified complete within a radius.
+
+    Parameters
+    ----------
+    radius
+        Every closed-loop pole with |s| < radius is in ``poles`` (rad/s).
+    count
+        The argument-principle count on |s| = radius (both half-planes).
+    poles
+        The poles inside, closed upper half-plane, by |s| (rad/s).
+    """
+
+    radius: float
+    count: Count
+    poles: CArray
+
+
+@dataclass(frozen=True)
 class StepResponse:
     """Unit-step response of the reference, one array per output (python-control style).
 
@@ -606,10 +625,14 @@ class ExactClosedLoop(ClosedLoop):
         poles, _ = self._certified(int(n))
         return poles[:n]
 
-    def certificate(self, n: int = 20) -> tuple[float, Count]:
-        """``(R, count)``: the radius within which ``poles(n)`` is complete, and its count."""
-        _, cert = self._certified(int(n))
-        return cert
+    def certificate(self, n: int = 20) -> Certificate:
+        """The certificate behind ``poles(n)``: the radius, the count, every pole inside.
+
+        The radius sits in the widest gap of the moduli just past the n-th pole, so the
+        certified set can hold a few more than n poles; all of them are in ``poles``.
+        """
+        poles, (radius, count) = self._certified(int(n))
+        return Certificate(radius, count, poles)
 
     def _certified(self, n: int) -> tuple[CArray, tuple[float, Count]]:
         key = f"poles{n}"
@@ -838,6 +861,7 @@ def _unique(roots: CArray) -> CArray:
 
 
 __all__ = [
+    "Certificate",
     "ClosedLoop",
     "ExactClosedLoop",
     "MatrixClosedLoop",
