@@ -211,6 +211,39 @@ def bench_feedback(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     }
 
 
+def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """7. Bang-bang slew responses: exact per-piece integration against python-control."""
+    import control
+
+    system = HubBeam.paper()
+    exact = ExactModel(system)
+    slew = flexhub.rest_to_rest("bang-bang", 1.0, 10.0, system.total_inertia)
+    t = np.linspace(0.0, 15.0, sizes["time_points"])
+    outs = ("hub", "tip", "moment@0")
+    big = exact.modal_model(sizes["time_modes"], static_correction=True)
+    t_big = timeit(lambda: big.forced_response(t, slew, outs), max(1, repeat // 2))
+    phase = np.outer(big.omega, t)
+    t_floor = timeit(lambda: np.exp(1j * phase), max(1, repeat // 2))
+    # side by side with python-control on the same reduced model and grid
+    small = exact.modal_model(sizes["time_modes_ctrl"])
+    sys_c = small.state_space(outs).to_control()
+    u = slew(t)
+    t_ours = timeit(lambda: small.forced_response(t, slew, outs), repeat)
+    t_ctrl = timeit(lambda: control.forced_response(sys_c, t, u), max(1, repeat // 2))
+    ours = small.forced_response(t, slew, outs)["hub"]
+    theirs = np.asarray(control.forced_response(sys_c, t, u).outputs)[0]
+    return {
+        "time_points": t.size,
+        "modes": sizes["time_modes"],
+        "exact_seconds": t_big,
+        "floor_seconds": t_floor,
+        "modes_ctrl": sizes["time_modes_ctrl"],
+        "ours_seconds_same_model": t_ours,
+        "control_seconds": t_ctrl,
+        "control_hub_error_rad": float(np.max(np.abs(theirs - ours))),
+    }
+
+
 FULL = {
     "frf_points": 2000,
     "frf_big": 1_000_000,
@@ -222,6 +255,9 @@ FULL = {
     "defl_w": 10_000,
     "cl_poles": 100,
     "cl_elements": 100,
+    "time_points": 10_000,
+    "time_modes": 1000,
+    "time_modes_ctrl": 100,
 }
 SMOKE = {
     "frf_points": 50,
@@ -234,6 +270,9 @@ SMOKE = {
     "defl_w": 20,
     "cl_poles": 10,
     "cl_elements": 10,
+    "time_points": 200,
+    "time_modes": 20,
+    "time_modes_ctrl": 10,
 }
 
 
@@ -285,6 +324,20 @@ def markdown(res: dict[str, Any]) -> str:
         f"| 6. margins on the exact loop gain (21 crossovers to 10 modes) | "
         f"{1e3 * fb['margins_seconds']:.1f} ms | | |"
     )
+    tr = res["time"]
+    lines.append(
+        f"| 7. bang-bang slew, {tr['time_points']} t × 3 outputs, {tr['modes']} exact modes | "
+        f"{1e3 * tr['exact_seconds']:.0f} ms (floor, one complex exp per mode and time: "
+        f"{1e3 * tr['floor_seconds']:.0f} ms) | | "
+        f"{tr['exact_seconds'] / tr['floor_seconds']:.2g}× floor |"
+    )
+    lines.append(
+        f"| 7. same slew, {tr['modes_ctrl']}-mode model, same grid | "
+        f"{1e3 * tr['ours_seconds_same_model']:.0f} ms | python-control `forced_response`: "
+        f"{1e3 * tr['control_seconds']:.0f} ms, hub error {tr['control_hub_error_rad']:.1e} rad "
+        f"(linear interpolation across the jumps) | "
+        f"{tr['control_seconds'] / tr['ours_seconds_same_model']:.3g}× |"
+    )
     lines += [
         "",
         f"Closed-loop poles: {fb['ratio_to_one_evaluation']:.0f}× the cost of one evaluation "
@@ -316,6 +369,7 @@ def main(argv: list[str] | None = None) -> int:
         ("paper_seconds", lambda: bench_paper(1 if args.smoke else 3)),
         ("deflection", lambda: bench_deflection(sizes, repeat)),
         ("feedback", lambda: bench_feedback(sizes, repeat)),
+        ("time", lambda: bench_time(sizes, repeat)),
     ]
     for key, func in steps:
         print(f"running {key} ...", file=sys.stderr, flush=True)

@@ -252,3 +252,42 @@ def closed_loop_pole_mp(system: HubBeam, guess: complex, den, nums, channels) ->
         f = lambda z: closed_loop_det_mp(system, z, den, nums, channels) / scale  # noqa: E731
         root = mp.findroot(f, mp.mpc(guess), solver="secant", tol=mp.mpf(10) ** -50, verify=False)
         return complex(root)
+
+
+def residue_mp(system: HubBeam, omega: float, x: float | None = None) -> float:
+    """``r`` with ``G(s) ≈ r/(s² + ω²)`` near the undamped pole s = jω, in mpmath.
+
+    G is θ/u (``x`` None) or ȳ(x)/u. The pole is refined on the free-hub characteristic
+    function, then ``Res_θ = 1/(d(1/θ)/ds)`` by mpmath's differentiation of the BVP solution,
+    and for ȳ(x) times the mode-shape ratio ȳ(x)/θ, analytic at the pole.
+    """
+    with mp.workdps(40):
+        lam = roots_mp(system, [float(mp.sqrt(omega / system.frequency_scale))], "free")[0]
+        lam = mp.mpf(lam)
+        # refine again in mpmath at 40 digits (roots_mp returns a float)
+        wr = mp.sqrt(mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)) / (
+            mp.sqrt(mp.mpf(system.linear_density)) * mp.mpf(system.length) ** 2
+        )
+        scale = mp.cosh(lam) * (1 + lam**8)
+        lam = mp.findroot(lambda t: char_free_mp(system, t) / scale, lam)
+        p = 1j * wr * lam**2
+
+        def inv_theta(s):
+            return 1 / solve_bvp_mp(system, s, digits=40)["theta"]
+
+        res = 1 / mp.diff(inv_theta, p)
+        r = 2 * p * res  # (s² + ω²) ≈ 2p (s − p)
+        if x is not None:
+            q = p * (1 + mp.mpf(10) ** -25)
+            sol = solve_bvp_mp(system, q, digits=40)
+            k = sol["k"]
+            A, B, C, D = sol["coef"]
+            z = k * mp.mpf(x)
+            S = (mp.cosh(z) + mp.cos(z)) / 2
+            T = (mp.sinh(z) + mp.sin(z)) / 2
+            U = (mp.cosh(z) - mp.cos(z)) / 2
+            V = (mp.sinh(z) - mp.sin(z)) / 2
+            w = A * S + B * T + C * U + D * V
+            ratio = (w - (mp.mpf(system.hub_radius) + mp.mpf(x)) * sol["theta"]) / sol["theta"]
+            r = r * ratio
+        return float(mp.re(r)), float(wr * lam**2)

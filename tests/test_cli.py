@@ -314,3 +314,53 @@ def test_loop_bad_input_exits_2_with_one_line(args, phrase):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and phrase in lines[0], proc.stderr
+
+
+def test_slew_json_csv_and_plot(tmp_path):
+    import flexhub
+
+    out = json.loads(run("slew", "--angle", "1", "--duration", "10", "--num", "7", "--json").stdout)
+    P = HubBeam.paper()
+    prof = flexhub.rest_to_rest("bang-bang", 1.0, 10.0, P.total_inertia)
+    want = ExactModel(P).forced_response(out["t_s"], prof, ("hub", "tip", "moment@0"))
+    np.testing.assert_allclose(out["outputs"]["hub"], want["hub"], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(out["outputs"]["tip"], want["tip"], rtol=1e-12, atol=1e-15)
+    assert out["units"]["hub"] == "rad" and out["residual_energy"] > 0
+    csv, png = tmp_path / "slew.csv", tmp_path / "slew.png"
+    run(
+        "slew",
+        "--angle",
+        "0.5",
+        "--duration",
+        "8",
+        "--profile",
+        "versine",
+        "--num",
+        "11",
+        "--csv",
+        str(csv),
+        "--plot",
+        str(png),
+        "--outputs",
+        "hub,velocity@L",
+    )
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert data.shape == (11, 4) and png.read_bytes()[:4] == b"\x89PNG"
+    text = run("slew", "--angle", "1", "--duration", "10", "--num", "5").stdout
+    assert "rigid angle at the end of the profile: 1 rad" in text
+
+
+@pytest.mark.parametrize(
+    ("args", "phrase"),
+    [
+        (["slew", "--angle", "1"], "--duration"),
+        (["slew", "--angle", "1", "--duration", "-2"], "--duration"),
+        (["slew", "--angle", "1", "--duration", "2", "--profile", "spline"], "--profile"),
+        (["slew", "--angle", "1", "--duration", "2", "--outputs", "strain"], "not understood"),
+    ],
+)
+def test_slew_bad_input_exits_2_with_one_line(args, phrase):
+    proc = run(*args, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and phrase in lines[0], proc.stderr

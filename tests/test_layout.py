@@ -36,6 +36,9 @@ OPTIONAL = {"matplotlib", "control", "xarray", "dask", "distributed", "tqdm", "s
 CYCLE_BREAKERS = {
     ("model", "lti.frequency_response"): "Model.frequency_response returns an lti object",
     ("model", "lti.statespace"): "annotation of Model.state_space",
+    ("model", "lti.profiles"): "annotation of Model.forced_response",
+    ("model", "lti.time_response"): "annotation of Model.forced_response",
+    ("lti.time_response", "plotting"): "TimeResponse.plot, as FrequencyResponse.plot",
     ("model", "feedback.closed_loop"): "Model.closed_loop returns what feedback builds",
     ("model", "feedback.controllers"): "annotation of Model.closed_loop",
     ("lti.frequency_response", "plotting"): "FrequencyResponse.plot, as python-control's",

@@ -28,7 +28,19 @@ from .feedback.margins import Margins
 from .feedback.roots import CertificationError
 from .lti.frequency_response import FrequencyResponse
 from .lti.modal import ModalModel
+from .lti.profiles import (
+    BangBang,
+    BangCoastBang,
+    Profile,
+    Pulse,
+    Samples,
+    SmoothBangBang,
+    Step,
+    Versine,
+    rest_to_rest,
+)
 from .lti.statespace import StateSpaceModel
+from .lti.time_response import TimeResponse
 from .model import Model, ModeShapes, Output
 from .studies.convergence import ConvergenceResult, convergence
 from .system import HubBeam
@@ -38,6 +50,8 @@ __all__ = [
     "PD",
     "PID",
     "AssumedModesModel",
+    "BangBang",
+    "BangCoastBang",
     "CertificationError",
     "ClosedLoop",
     "Controller",
@@ -53,10 +67,18 @@ __all__ = [
     "ModeShapes",
     "Model",
     "Output",
+    "Profile",
+    "Pulse",
     "RootLocus",
+    "Samples",
+    "SmoothBangBang",
     "StateSpaceModel",
+    "Step",
+    "TimeResponse",
+    "Versine",
     "__version__",
     "closed_loop",
     "convergence",
+    "rest_to_rest",
     "root_locus",
 ]

@@ -29,6 +29,7 @@ from .exact.transfer import ExactModel
 from .feedback.closed_loop import ExactClosedLoop
 from .feedback.controllers import PD
 from .feedback.roots import CertificationError
+from .lti.profiles import rest_to_rest
 from .model import Model, Output
 from .report.paper import compute
 from .report.write import write_report
@@ -313,6 +314,41 @@ def cmd_loop(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_slew(args: argparse.Namespace) -> int:
+    s = _system(args)
+    model = _model(s, args.method, args.size)
+    profile = rest_to_rest(args.profile, args.angle, args.duration, s.total_inertia)
+    t_end = args.t_end if args.t_end is not None else 1.5 * args.duration
+    t = np.linspace(0.0, t_end, args.num)
+    outputs = tuple(o.strip() for o in args.outputs.split(",") if o.strip())
+    if isinstance(model, ExactModel):
+        resp = model.forced_response(t, profile, outputs, tol=args.tol)
+    else:
+        resp = model.forced_response(t, profile, outputs)
+    if args.plot:
+        _need_matplotlib("--plot")
+        fig = plotting.time_plot(resp)[0]
+        with tempfile.TemporaryDirectory() as tmp:
+            png = Path(tmp) / "plot.png"
+            plotting.save(fig, str(png))
+            _atomic_write(args.plot, data=png.read_bytes())
+    if args.csv:
+        _atomic_write(args.csv, resp.to_csv())
+    if args.json:
+        print(resp.to_json())
+        return 0
+    print(f"{model.name}, {profile.name}, {s.name}")
+    print(f"rest-to-rest slew of {args.angle:g} rad in {args.duration:g} s; {resp.n_modes} modes")
+    for name, y in resp.outputs.items():
+        print(
+            f"  {name:<16} peak |y| {np.max(np.abs(y)):.6g} {resp.units[name]}; "
+            f"bound on the left-out modes {resp.bound[name]:.2e}"
+        )
+    print(f"  rigid angle at the end of the profile: {resp.rigid_angle:.12g} rad")
+    print(f"  residual vibration energy after it: {resp.residual_energy:.6g}")
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     s = _system(args)
     results = [
@@ -413,6 +449,21 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--n", type=_positive_int, default=6, help="number of modes (6)")
     sp.add_argument("--hub", choices=("free", "clamped"), default="free")
     sp.set_defaults(func=cmd_compare)
+
+    sp = sub.add_parser("slew", help="a rest-to-rest slew: time responses, residual vibration")
+    common(sp)
+    sp.add_argument("--angle", type=_finite_float, required=True, help="slew angle (rad)")
+    sp.add_argument("--duration", type=_positive_float, required=True, help="slew time (s)")
+    sp.add_argument("--profile", choices=("bang-bang", "versine", "smooth"), default="bang-bang")
+    sp.add_argument("--outputs", default="hub,tip,moment@0", help="comma-separated outputs")
+    sp.add_argument("--t-end", type=_positive_float, default=None, help="end time (1.5 × T)")
+    sp.add_argument("--num", type=_positive_int, default=1001, help="time points (1001)")
+    sp.add_argument("--tol", type=_positive_float, default=1e-6, help="exact model tolerance")
+    sp.add_argument("--method", choices=methods, default="exact")
+    sp.add_argument("--size", type=_positive_int, default=None)
+    sp.add_argument("--csv", metavar="FILE", default=None, help="write t, torque, outputs")
+    sp.add_argument("--plot", metavar="FILE.png", default=None, help="plot the responses")
+    sp.set_defaults(func=cmd_slew)
 
     sp = sub.add_parser("loop", help="PD feedback on the plant: closed-loop poles and margins")
     common(sp)

@@ -31,7 +31,9 @@ if TYPE_CHECKING:
     from .feedback.closed_loop import ClosedLoop
     from .feedback.controllers import ControllerLike
     from .lti.frequency_response import FrequencyResponse
+    from .lti.profiles import Profile
     from .lti.statespace import StateSpaceModel
+    from .lti.time_response import TimeResponse
 
 Hub = Literal["free", "clamped"]
 FieldKind = Literal["deflection", "slope", "bending_moment", "shear_force"]
@@ -431,6 +433,28 @@ class Model(ABC):
         Takes the same arguments as :meth:`state_space`; needs ``flexhub[control]``.
         """
         return self.state_space(outputs=outputs, damping=damping, n_modes=n_modes).to_control()
+
+    # --- time domain -----------------------------------------------------------------------
+    @abstractmethod
+    def forced_response(
+        self, t: ArrayLike, torque: Profile, outputs: Any = ("hub",)
+    ) -> TimeResponse:
+        """The response to a torque profile from rest, integrated exactly piece by piece.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        torque
+            A :class:`~flexhub.Profile` (``BangBang``, ``Versine``, ``rest_to_rest(...)``, …).
+        outputs
+            Output names (``"hub"``, ``"hub_rate"``, ``"tip"``, ``"moment@0"``, …).
+
+        Returns
+        -------
+        TimeResponse
+            One array per output over t, with units, the torque, and the residual vibration.
+        """
 
     # --- feedback --------------------------------------------------------------------------
     def closed_loop(self, controller: ControllerLike, sensor: Any = "hub") -> ClosedLoop:

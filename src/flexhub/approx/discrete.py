@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -22,7 +23,9 @@ import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
 from ..lti.modal import ModalModel
+from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
+from ..lti.time_response import TimeResponse
 from ..model import (
     FieldKind,
     Hub,
@@ -229,6 +232,25 @@ class DiscreteModel(Model):
             (self.output_matrix("slope", xa) @ vecs).T,
             (self.output_matrix("bending_moment", xa) @ vecs).T / ei,
         )
+
+    def forced_response(
+        self, t: ArrayLike, torque: Profile, outputs: Any = ("hub",)
+    ) -> TimeResponse:
+        """The exact response of this finite model to a torque profile, from rest.
+
+        Every one of its modes, integrated in closed form over each piece of the profile
+        (:mod:`flexhub.lti.time_response`): no time step and no interpolation.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        torque
+            A :class:`~flexhub.lti.profiles.Profile`.
+        outputs
+            Output names.
+        """
+        return self.modal.forced_response(t, torque, outputs)
 
     def state_space(
         self,

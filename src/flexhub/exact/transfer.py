@@ -32,13 +32,17 @@ The functions have real coefficients, so G(conj s) = conj G(s) holds exactly.
 
 from __future__ import annotations
 
+import dataclasses
+import warnings
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel, inverse_square
+from ..lti.modal import ModalModel, inverse_square, output_names, power_law_tail
+from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
+from ..lti.time_response import TimeResponse, check_times
 from ..model import (
     FieldKind,
     Hub,
@@ -368,6 +372,84 @@ class ExactModel(Model):
             the closed form (Laurent coefficient at s = 0).
         """
         return modal_data(self, check_count(n), check_damping(damping), static_correction)
+
+    def forced_response(
+        self,
+        t: ArrayLike,
+        torque: Profile,
+        outputs: Any = ("hub",),
+        tol: float = 1e-6,
+        max_modes: int = 2048,
+    ) -> TimeResponse:
+        """The exact response to a torque profile from rest, to a requested tolerance.
+
+        The sum over the certified modes, each integrated in closed form over every piece of
+        the profile (:mod:`flexhub.lti.time_response`), plus the exact quasi-static part of
+        every mode left out (the static correction, ``D u(t)``). What the left-out modes add
+        beyond it is bounded: integrating by parts, mode k contributes at most
+        ``|c_k b_k|/ω_k² · TV(u)`` (``|c_k b_k|/ω_k · TV(u)`` to a rate), TV the profile's
+        total variation; the tail of that sum is estimated by a power-law fit to the computed
+        terms. The number of modes doubles from 32 until the bound is below ``tol`` times
+        each output's peak, or reaches ``max_modes`` (then a warning gives the bound).
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        torque
+            A :class:`~flexhub.lti.profiles.Profile` (torque units).
+        outputs
+            Output names (``"hub"``, ``"tip"``, ``"moment@0"``, ``"hub_rate"``, …).
+        tol
+            Relative bound on the left-out modes, > 0.
+        max_modes
+            Most modes used.
+
+        Returns
+        -------
+        TimeResponse
+            With ``bound[name]`` the absolute bound on the left-out modes.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from flexhub import ExactModel, BangBang
+        >>> m = ExactModel()
+        >>> slew = BangBang(amplitude=4 * m.system.total_inertia / 10**2, duration=10.0)
+        >>> r = m.forced_response([0.0, 5.0, 10.0], slew, outputs=("hub",))
+        >>> round(float(r["hub"][1]), 6), round(r.rigid_angle, 12)   # rad: mid-slew, and sized
+        (0.501424, 1.0)
+        """
+        ta = check_times(t)
+        if not isinstance(torque, Profile):
+            raise ValueError(f"torque must be a flexhub profile, got {torque!r}")
+        if not (np.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol = {tol!r} is out of range: it must be > 0")
+        names, outs = output_names(self.system, outputs)
+        tv = torque.total_variation()
+        n = min(32, check_count(max_modes, "max_modes"))
+        while True:
+            mm = self.modal_model(n, static_correction=True)
+            resp = mm.forced_response(ta, torque, outputs)
+            bounds = {}
+            for nm, o in zip(names, outs, strict=True):
+                row, _ = mm.output_row(o)
+                terms = np.abs(row[1:] * mm.theta) / (mm.omega if o.rate else mm.omega**2)
+                bounds[nm] = power_law_tail(terms) * tv
+            peaks = {nm: max(float(np.max(np.abs(resp[nm]))), 1e-300) for nm in names}
+            ok = all(bounds[nm] <= tol * peaks[nm] for nm in names)
+            if ok or n >= max_modes:
+                break
+            n = min(2 * n, int(max_modes))
+        if not ok:
+            worst = max(bounds[nm] / peaks[nm] for nm in names)
+            warnings.warn(
+                f"forced_response: with {n} modes the left-out modes may add {worst:.1e} of "
+                f"the peak (tol {tol:.0e}); raise max_modes",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        return dataclasses.replace(resp, bound=bounds, model=self.name)
 
     def state_space(
         self,

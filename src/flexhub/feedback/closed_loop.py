@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exact.transfer import ExactModel
 from ..lti.frequency_response import FrequencyResponse
+from ..lti.modal import output_names, power_law_tail
 from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
@@ -464,7 +465,7 @@ class MatrixClosedLoop(ClosedLoop):
     def step_response(self, t: ArrayLike, outputs: tuple[str, ...] = ("hub",)) -> StepResponse:
         """Exact step response of the finite-dimensional loop (eigen-decomposition)."""
         ta = self._check_t(t)
-        names, outs = _outputs(self.model, outputs)
+        names, outs = output_names(self.model.system, outputs)
         A, B, C, D = self._matrices(outs)
         lam, V = np.linalg.eig(A)
         if np.linalg.cond(V) > 1e10:
@@ -757,7 +758,7 @@ class ExactClosedLoop(ClosedLoop):
             Most poles summed.
         """
         ta = self._check_t(t)
-        names, outs = _outputs(self.model, outputs)
+        names, outs = output_names(self.model.system, outputs)
         if self._origin_order():
             raise ValueError("the closed loop has a pole at s = 0: its step response is unbounded")
         n = 24
@@ -774,7 +775,7 @@ class ExactClosedLoop(ClosedLoop):
                 yo = (t0[j] + terms.sum(axis=0)).real  # real to rounding: conjugate pairs
                 y[o] = yo
                 peak = max(float(np.max(np.abs(yo))), abs(float(t0[j].real)), 1e-300)
-                bounds[o] = _tail_bound(np.abs(w * c)) / peak
+                bounds[o] = power_law_tail(np.abs(w * c)) / peak
             if max(bounds.values()) <= tol or n >= max_poles:
                 break
             n = min(2 * n, max_poles)
@@ -816,36 +817,9 @@ class ExactClosedLoop(ClosedLoop):
         return np.array([np.mean(self.transfer(pts, o)) for o in outs])
 
 
-def _outputs(model: Model, outputs: Any) -> tuple[tuple[str, ...], tuple[Output, ...]]:
-    """The output names as the user gave them, and the parsed outputs."""
-    items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
-    if not items:
-        raise ValueError("outputs must name at least one output")
-    outs = tuple(Output.parse(o, model.system) for o in items)
-    names = tuple(o if isinstance(o, str) else o.spec for o in items)
-    return names, outs
-
-
 def _ref_units(o: Output) -> str:
     """Units of a reference-step response: the output's per unit of the reference angle."""
     return o.units.replace("per unit torque", "per rad of reference")
-
-
-def _tail_bound(mag: FArray) -> float:
-    """Estimate of ``Σ_{k>n} |c_k|`` from a power-law fit to the last third of ``|c_k|``."""
-    k = np.arange(1, mag.size + 1, dtype=float)
-    sel = slice(2 * mag.size // 3, None)
-    mk, kk = mag[sel], k[sel]
-    ok = mk > 0
-    if ok.sum() < 3:
-        return float(mag[-1]) * mag.size
-    slope, icpt = np.polyfit(np.log(kk[ok]), np.log(mk[ok]), 1)
-    q = -slope
-    n = float(mag.size)
-    if q <= 1.05:
-        return float("inf")
-    # ∫_n^∞ A k^{−q} dk = A n^{1−q}/(q − 1), A from the fit; never below the last term
-    return float(max(np.exp(icpt) * n ** (1 - q) / (q - 1), mag[-1]))
 
 
 def _unique(roots: CArray) -> CArray:

@@ -14,6 +14,7 @@ carry no static correction, which would be an improper term s·D.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,10 +31,22 @@ from ..model import (
     check_x,
 )
 from ..system import HubBeam
+from .profiles import Profile
 from .statespace import StateSpaceModel
+from .time_response import TimeResponse, check_times, modal_response
 
 ModeValues = Callable[[str, NDArray[np.float64]], NDArray[np.float64]]
 Static = Callable[[str, NDArray[np.float64] | None], NDArray[np.float64]]
+
+
+def output_names(system: HubBeam, outputs: Any) -> tuple[tuple[str, ...], tuple[Output, ...]]:
+    """The output names as the user gave them, and the parsed outputs."""
+    items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
+    if not items:
+        raise ValueError("outputs must name at least one output")
+    outs = tuple(Output.parse(o, system) for o in items)
+    names = tuple(o if isinstance(o, str) else o.spec for o in items)
+    return names, outs
 
 
 def inverse_square(s: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -185,6 +198,62 @@ class ModalModel(Model):
         b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
         return row * b
 
+    def forced_response(
+        self, t: ArrayLike, torque: Profile, outputs: Any = ("hub",)
+    ) -> TimeResponse:
+        """The response to a torque profile from rest, integrated exactly piece by piece.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        torque
+            A :class:`~flexhub.lti.profiles.Profile` (torque units).
+        outputs
+            Output names (``"hub"``, ``"hub_rate"``, ``"tip"``, ``"moment@0"``, …).
+
+        Returns
+        -------
+        TimeResponse
+            See :mod:`flexhub.lti.time_response`; with this model's static correction (if
+            any) as a quasi-static term ``D u(t)``.
+        """
+        ta = check_times(t)
+        if not isinstance(torque, Profile):
+            raise ValueError(
+                f"torque must be a flexhub profile (BangBang, Versine, …), got {torque!r}"
+            )
+        names, outs = output_names(self.system, outputs)
+        b0 = 1.0 / np.sqrt(self.rigid_inertia)
+        rows = [self.output_row(o) for o in outs]
+        cq = np.array([r if not o.rate else 0 * r for (r, _), o in zip(rows, outs, strict=True)])
+        cv = np.array([r if o.rate else 0 * r for (r, _), o in zip(rows, outs, strict=True)])
+        y, end = modal_response(self.omega, self.damping, self.theta, b0, torque, ta, cq, cv)
+        u = torque(ta)
+        ys = {nm: y[i] + rows[i][1] * u for i, nm in enumerate(names)}
+        amp = np.zeros(0)
+        energy = rigid = float("nan")
+        if np.all(np.isfinite(end)) and torque.end <= ta[-1]:
+            qf, qdf = end[0, 1:], end[1, 1:]
+            amp = np.sqrt(qf**2 + (qdf / self.omega) ** 2)
+            energy = float(0.5 * np.sum(qdf**2 + (self.omega * qf) ** 2))
+            rigid = float(end[0, 0] * b0)
+        return TimeResponse(
+            ta,
+            ys,
+            {
+                nm: o.units.replace(" per unit torque", "")
+                for nm, o in zip(names, outs, strict=True)
+            },
+            u,
+            self.name,
+            int(self.omega.size),
+            {nm: 0.0 for nm in names},
+            amp,
+            energy,
+            rigid,
+        )
+
     def state_space(
         self,
         outputs: tuple[str | Output, ...] = ("hub",),
@@ -240,3 +309,23 @@ class ModalModel(Model):
             states,
             tuple(o.units for o in outs),
         )
+
+
+def power_law_tail(mag: NDArray[np.float64]) -> float:
+    """Estimate of ``Σ_{k>n} m_k`` from a power-law fit ``m_k ≈ A k^{−q}`` to the last third.
+
+    ``∫_n^∞ A k^{−q} dk = A n^{1−q}/(q − 1)``, never below the last term; inf when the terms
+    do not fall faster than 1/k (q ≤ 1.05), where the sum would not converge.
+    """
+    k = np.arange(1, mag.size + 1, dtype=float)
+    sel = slice(2 * mag.size // 3, None)
+    mk, kk = mag[sel], k[sel]
+    ok = mk > 0
+    if ok.sum() < 3:
+        return float(mag[-1]) * mag.size if mag.size else 0.0
+    slope, icpt = np.polyfit(np.log(kk[ok]), np.log(mk[ok]), 1)
+    q = -slope
+    n = float(mag.size)
+    if q <= 1.05:
+        return float("inf")
+    return float(max(np.exp(icpt) * n ** (1 - q) / (q - 1), mag[-1]))

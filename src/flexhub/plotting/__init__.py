@@ -386,3 +386,35 @@ def loop_plot(loop: Any, n: int = 12) -> tuple[Any, Any, list[Any]]:
     fig.tight_layout()
     axes = np.array([[ax_p, ax_m], [ax_p, ax_ph]], dtype=object)
     return fig, axes, lines
+
+
+def time_plot(resp: Any, axes: Any = None, **line_kw: Any) -> tuple[Any, Any, list[Any]]:
+    """One panel per output of a :class:`~flexhub.lti.time_response.TimeResponse`, and u(t).
+
+    Parameters
+    ----------
+    resp
+        The time response.
+    axes
+        An array of ``len(outputs) + 1`` axes, or ``None`` for a new figure.
+    **line_kw
+        Passed to the response lines.
+    """
+    names = list(resp.outputs)
+    fig, ax = _figure(len(names) + 1, 1, axes, figsize=(7.0, 2.2 * (len(names) + 1)), sharex=True)
+    lines = []
+    st = {"color": "k", "lw": 1.2, **line_kw}
+    for i, nm in enumerate(names):
+        a = ax[i, 0]
+        lines += a.plot(resp.t, resp.outputs[nm], **st)
+        a.set_ylabel(f"{nm}\n({resp.units.get(nm, '')})", fontsize=8)
+        a.grid(True, alpha=0.3)
+    a = ax[-1, 0]
+    if resp.torque is not None:
+        lines += a.plot(resp.t, resp.torque, color="tab:red", lw=1.2)
+    a.set_ylabel("torque u", fontsize=8)
+    a.set_xlabel("t (s)")
+    a.grid(True, alpha=0.3)
+    ax[0, 0].set_title(resp.model)
+    fig.tight_layout()
+    return fig, ax, lines

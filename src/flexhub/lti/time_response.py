@@ -1,0 +1,318 @@
+"""Time responses of modal models to torque profiles, integrated exactly piece by piece.
+
+Every mode of a :class:`~flexhub.ModalModel` obeys ``q̈ + 2ζω q̇ + ω² q = b u(t)`` (the
+rigid body ``q̈₀ = b₀ u``). Over one piece of a :class:`~flexhub.lti.profiles.Profile`,
+``u = Re Σ c_k σ^k e^{ασ}`` (σ = t − a), so the response is closed form:
+
+    q(σ) = homogeneous(q(a), q̇(a)) + b/(λ₁ − λ₂) [J(λ₁) − J(λ₂)],
+    J(λ) = ∫₀^σ e^{λ(σ−τ)} u(a + τ) dτ,
+
+with λ₁,₂ the mode's two poles and J summed from ``∫₀^σ v^j e^{(λ−α)v} dv`` (a power series
+where |(λ−α)σ| ≤ 1, a recursion elsewhere; no growing exponential is ever formed). The state
+is carried exactly from piece to piece, so there is no time step, no interpolation of the
+input, and a jump of the torque is a jump of q̈ at exactly its time. Outputs are
+``y = C q (+ C_v q̇ for rates) + D u``; D carries an exact model's quasi-static correction for
+the modes it left out.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .profiles import Piece, Profile
+
+FArray = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """Responses over time, one array per output, in the spirit of python-control's.
+
+    Parameters
+    ----------
+    t
+        Times (s).
+    outputs
+        Output name (as given) → response over t.
+    units
+        Output name → units (per the profile's torque unit).
+    torque
+        u(t) at the times (torque units).
+    model
+        Display name of the model.
+    n_modes
+        Flexible modes summed.
+    bound
+        Output name → bound on what the modes left out add beyond their quasi-static part.
+    residual_amplitudes
+        After the profile ends: the amplitude √(q² + (q̇/ω)²) of each flexible mode's free
+        vibration (modal units), or empty if the profile does not end within t.
+    residual_energy
+        The total energy ½Σ(q̇² + ω²q²) left in the flexible modes after the profile ends
+        (energy units), or nan.
+    rigid_angle
+        The rigid-body angle q₀/√J when the profile ends (rad), or nan.
+    """
+
+    t: FArray
+    outputs: dict[str, FArray]
+    units: dict[str, str] = field(default_factory=dict)
+    torque: FArray | None = None
+    model: str = ""
+    n_modes: int = 0
+    bound: dict[str, float] = field(default_factory=dict)
+    residual_amplitudes: FArray = field(default_factory=lambda: np.zeros(0))
+    residual_energy: float = float("nan")
+    rigid_angle: float = float("nan")
+
+    def __getitem__(self, name: str) -> FArray:
+        return self.outputs[name]
+
+    def __iter__(self) -> Any:
+        return iter(self.outputs)
+
+    def to_csv(self) -> str:
+        """CSV text: t, torque, then one column per output (17 significant digits)."""
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        names = list(self.outputs)
+        w.writerow(["t_s", "torque", *names])
+        u = self.torque if self.torque is not None else np.full(self.t.shape, np.nan)
+        for i, ti in enumerate(self.t):
+            w.writerow(
+                [f"{ti:.17g}", f"{u[i]:.17g}", *(f"{self.outputs[n][i]:.17g}" for n in names)]
+            )
+        return buf.getvalue()
+
+    def to_json(self) -> str:
+        """JSON text with the arrays, units, bounds and residual vibration (nan → null)."""
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, np.ndarray):
+                return [clean(x) for x in v.tolist()]
+            if isinstance(v, float) and not math.isfinite(v):
+                return None
+            return v
+
+        return json.dumps(
+            {
+                "t_s": clean(self.t),
+                "torque": clean(self.torque) if self.torque is not None else None,
+                "outputs": {k: clean(v) for k, v in self.outputs.items()},
+                "units": self.units,
+                "model": self.model,
+                "n_modes": self.n_modes,
+                "bound": {k: clean(float(v)) for k, v in self.bound.items()},
+                "residual_energy": clean(float(self.residual_energy)),
+            }
+        )
+
+    def plot(self, axes: Any = None, **line_kw: Any) -> Any:
+        """One panel per output against t (needs ``flexhub[plot]``)."""
+        from ..plotting import time_plot
+
+        return time_plot(self, axes=axes, **line_kw)
+
+
+def check_times(t: ArrayLike) -> FArray:
+    """Times as a 1-D float array, finite, sorted and ≥ 0; ``ValueError`` otherwise."""
+    ta = np.asarray(t, dtype=float)
+    if ta.ndim != 1 or ta.size == 0 or not np.all(np.isfinite(ta)):
+        raise ValueError("t must be a non-empty 1-D array of finite times (s)")
+    if ta[0] < 0 or np.any(np.diff(ta) < 0):
+        raise ValueError("t must be sorted and >= 0 (s)")
+    return ta
+
+
+_CHUNK = 1024  # times per block: (modes × 1024) temporaries stay in cache-sized memory
+
+
+def _terms(piece: Piece) -> list[tuple[tuple[complex, ...], complex, float]]:
+    """The piece as ``Σ w Re-free terms c_k σ^k e^{ασ}``: one term if real, else two halves."""
+    real = piece.alpha.imag == 0 and all(complex(c).imag == 0 for c in piece.coef)
+    if real:
+        return [(tuple(complex(c) for c in piece.coef), complex(piece.alpha.real), 1.0)]
+    conj = tuple(complex(c).conjugate() for c in piece.coef)
+    return [(piece.coef, piece.alpha, 0.5), (conj, piece.alpha.conjugate(), 0.5)]
+
+
+def _forced(lam: CArray, piece: Piece | None, sigma: FArray, e1: CArray) -> CArray:
+    """``J(λ) = ∫₀^σ e^{λ(σ−τ)} u(a + τ) dτ``, rows λ, columns σ, given ``e1 = e^{λσ}``.
+
+    With β = λ − α and ``K_j = e^{ασ} ∫₀^σ v^j e^{βv} dv``: ``K₀ = (e^{λσ} − e^{ασ})/β`` and
+    ``K_j = (σ^j e^{λσ} − j K_{j−1})/β``, or the power series where |βσ| ≤ 1. Then
+    ``J = Σ_k c_k Σ_j C(k, j) σ^{k−j} (−1)^j K_j`` (v = σ − τ). Only e^{λσ} is ever
+    exponentiated per (mode, time); e^{ασ} per time.
+    """
+    acc = np.zeros(e1.shape, dtype=complex)
+    if piece is None:
+        return acc
+    s = sigma[None, :]
+    for coef, alpha, weight in _terms(piece):
+        kmax = len(coef) - 1
+        beta = lam[:, None] - alpha
+        ea = np.exp(alpha * s)
+        z = beta * s
+        small = np.abs(z) <= 1.0
+        K = [np.empty(e1.shape, dtype=complex) for _ in range(kmax + 1)]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kj = (e1 - ea) / beta
+            K[0] = kj
+            for j in range(1, kmax + 1):
+                kj = (s**j * e1 - j * kj) / beta
+                K[j] = kj
+        if small.any():
+            zs = z[small]
+            ss = np.broadcast_to(s, e1.shape)[small]
+            es = np.broadcast_to(ea, e1.shape)[small]
+            for j in range(kmax + 1):
+                term = np.ones(zs.shape, dtype=complex)
+                ser = np.asarray(term / (j + 1), dtype=complex)
+                for n in range(1, 30):
+                    term = term * zs / n
+                    ser = ser + term / (j + n + 1)
+                K[j][small] = es * ss ** (j + 1) * ser
+        for k, ck in enumerate(coef):
+            if ck:
+                part = sum(math.comb(k, j) * s ** (k - j) * (-1) ** j * K[j] for j in range(k + 1))
+                acc += weight * ck * part
+    return acc
+
+
+def _rigid(piece: Piece | None, sigma: FArray) -> tuple[FArray, FArray]:
+    """``(∫₀^σ (σ−τ) u dτ, ∫₀^σ u dτ)`` over one piece, per σ."""
+    if piece is None:
+        return np.zeros(sigma.shape), np.zeros(sigma.shape)
+    d2 = np.zeros(sigma.shape, dtype=complex)
+    d1 = np.zeros(sigma.shape, dtype=complex)
+    for coef, alpha, weight in _terms(piece):
+        mom = _moments(len(coef), np.full(sigma.shape, alpha), sigma)
+        for k, ck in enumerate(coef):
+            if ck:
+                d2 += weight * ck * (sigma * mom[k] - mom[k + 1])
+                d1 += weight * ck * mom[k]
+    return d2.real, d1.real
+
+
+def _moments(jmax: int, beta: CArray, sigma: FArray) -> list[CArray]:
+    """``I_j = ∫₀^σ v^j e^{βv} dv`` for j = 0..jmax, broadcasting β and σ."""
+    b, s = np.broadcast_arrays(np.asarray(beta, dtype=complex), np.asarray(sigma, dtype=float))
+    z = b * s
+    small = np.abs(z) <= 1.0
+    out = [np.empty(b.shape, dtype=complex) for _ in range(jmax + 1)]
+    if small.any():
+        zs, ss = z[small], s[small]
+        for j in range(jmax + 1):
+            term = np.ones(zs.shape, dtype=complex)
+            acc = term / (j + 1)
+            for n in range(1, 30):
+                term = term * zs / n
+                acc = acc + term / (j + n + 1)
+            out[j][small] = ss ** (j + 1) * acc
+    big = ~small
+    if big.any():
+        bb, sb = b[big], s[big]
+        e = np.exp(bb * sb)
+        ij = (e - 1.0) / bb
+        out[0][big] = ij
+        for j in range(1, jmax + 1):
+            ij = (sb**j * e - j * ij) / bb
+            out[j][big] = ij
+    return out
+
+
+def modal_response(
+    omega: FArray,
+    zeta: float,
+    b: FArray,
+    b0: float,
+    profile: Profile,
+    t: FArray,
+    cq: FArray,
+    cv: FArray,
+) -> tuple[FArray, FArray]:
+    """Outputs ``y = cq·q + cv·q̇`` over t from rest, and the modal state at the profile's end.
+
+    Parameters
+    ----------
+    omega
+        Flexible natural frequencies (rad/s), shape (n,).
+    zeta
+        Modal damping ratio (0 ≤ ζ < 1).
+    b
+        Modal input of each flexible mode (per unit torque).
+    b0
+        Modal input of the rigid mode (1/√J).
+    profile
+        The torque.
+    t
+        Sorted times ≥ 0.
+    cq, cv
+        Output rows on the modal coordinates and on their rates, ``(p, n + 1)``, rigid first.
+
+    Returns
+    -------
+    y, state_end
+        ``(p, len(t))`` outputs, and ``(q, q̇)`` of every mode when the profile ends,
+        ``(2, n + 1)`` (nan if it does not end).
+
+    Notes
+    -----
+    With λ = −ζω + iω_d and its conjugate, every real quantity is an imaginary part of
+    something built from e^{λσ}: ``q = [−Im(λ̄ e) q_a + Im(e) q̇_a + b Im J]/ω_d`` and
+    ``q̇ = [−|λ|² Im(e) q_a + Im(λ e) q̇_a + b Im(λ J)]/ω_d``.
+    """
+    n = omega.size
+    if not 0 <= zeta < 1:
+        raise ValueError(
+            f"damping = {zeta!r} is out of range here: modal responses need 0 <= ζ < 1"
+        )
+    wd = omega * np.sqrt(1.0 - zeta * zeta)
+    lam = -zeta * omega + 1j * wd
+    inv_wd = (1.0 / wd)[:, None]
+    y = np.zeros((cq.shape[0], t.size))
+    qa, qda = np.zeros(n + 1), np.zeros(n + 1)
+    edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
+    end_state = np.full((2, n + 1), np.nan)
+    for a, e in itertools.pairwise(edges):
+        piece = next((p for p in profile.pieces if p.start <= a < p.end), None)
+        sel = np.flatnonzero((t >= a) & (t < e))
+        blocks = [sel[i : i + _CHUNK] for i in range(0, sel.size, _CHUNK)]
+        last = [None] if math.isfinite(e) else []
+        for blk in [*blocks, *last]:
+            sig = np.array([e - a]) if blk is None else t[blk] - a
+            e1 = np.exp(np.outer(lam, sig))
+            J = _forced(lam, piece, sig, e1)
+            qf = (
+                -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
+                + e1.imag * qda[1:, None]
+                + b[:, None] * J.imag
+            ) * inv_wd
+            qdf = (
+                -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
+                + np.imag(lam[:, None] * e1) * qda[1:, None]
+                + b[:, None] * np.imag(lam[:, None] * J)
+            ) * inv_wd
+            r2, r1 = _rigid(piece, sig)
+            q0 = qa[0] + qda[0] * sig + b0 * r2
+            qd0 = qda[0] + b0 * r1
+            if blk is None:  # the state at the end of the segment, for the next one
+                qa = np.concatenate([q0, qf[:, 0]])
+                qda = np.concatenate([qd0, qdf[:, 0]])
+                if math.isclose(e, profile.end):
+                    end_state = np.vstack([qa, qda])
+                continue
+            y[:, blk] = (
+                np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
+            )
+    return y, end_state
