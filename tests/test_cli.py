@@ -364,3 +364,31 @@ def test_slew_bad_input_exits_2_with_one_line(args, phrase):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and phrase in lines[0], proc.stderr
+
+
+def test_closed_loop_slew():
+    import flexhub
+
+    out = json.loads(
+        run(
+            "slew",
+            "--angle",
+            "1",
+            "--duration",
+            "10",
+            "--kp",
+            "13.048",
+            "--kd",
+            "18.27",
+            "--num",
+            "6",
+            "--outputs",
+            "hub,tip",
+            "--json",
+        ).stdout
+    )
+    loop = ExactModel().closed_loop(flexhub.PD(13.048, 18.27))
+    want = loop.forced_response(out["t_s"], flexhub.VersineAngle(1.0, 10.0), ("hub", "tip"))
+    np.testing.assert_allclose(out["outputs"]["hub"], want["hub"], rtol=1e-12, atol=1e-14)
+    proc = run("slew", "--angle", "1", "--duration", "10", "--kp", "1", check=False)
+    assert proc.returncode == 2 and "--kp and --kd" in proc.stderr

@@ -286,7 +286,7 @@ def test_step_response_matches_an_mpmath_residue_sum():
     np.testing.assert_allclose(resp["hub"], ref, atol=1e-8)
     assert resp["hub"][0] == pytest.approx(0.0, abs=1e-8)  # from rest
     assert resp["hub"].shape == resp["tip"].shape == t.shape
-    assert resp.tail_bound["hub"] < 1e-8
+    assert resp.bound["hub"] < 1e-8
 
 
 def test_step_response_of_finite_elements_converges_to_exact():

@@ -19,6 +19,7 @@ from flexhub import (
     ExactModel,
     FiniteElementModel,
     HubBeam,
+    Output,
     Samples,
     rest_to_rest,
 )
@@ -212,3 +213,55 @@ def test_laplace_transform_of_a_profile():
 def test_bad_input(call, phrase, slew):
     with pytest.raises(ValueError, match=phrase):
         call(ExactModel(P), slew)
+
+
+def test_closed_loop_versine_reference_finite_elements_match_expm():
+    from flexhub import PD
+    from flexhub.lti.profiles import VersineAngle
+
+    fe = FiniteElementModel(P, 6)
+    loop = fe.closed_loop(PD(13.048, 18.27))
+    ref = VersineAngle(1.0, 8.0)
+    t = np.array([0.0, 1.0, 3.9, 4.0, 7.999, 8.0, 8.001, 12.0])
+    got = loop.forced_response(t, ref, outputs=("hub",))["hub"]
+    # independent: expm of the closed-loop matrix with the reference's generator appended
+    # (r = θ/2 − (θ/2) c on (0, T), ċ = −Ω s, ṡ = Ω c; then r = θ held)
+    A, B, C, _ = loop._matrices((Output("hub_angle"),))
+    n = A.shape[0]
+    om = np.pi / 8.0
+    aug = np.zeros((n + 3, n + 3))
+    aug[:n, :n] = A
+    aug[:n, n] = 0.5 * B[:, 0]  # the constant θ/2
+    aug[:n, n + 1] = -0.5 * B[:, 0]  # −(θ/2) c
+    aug[n + 1, n + 2] = -om
+    aug[n + 2, n + 1] = om
+    z0 = np.zeros(n + 3)
+    z0[n], z0[n + 1] = 1.0, 1.0
+    want = []
+    x8 = (sla.expm(aug * 8.0) @ z0)[:n]
+    hold = np.zeros((n + 1, n + 1))
+    hold[:n, :n] = A
+    hold[:n, n] = B[:, 0]
+    for ti in t:
+        if ti < 8.0:
+            want.append((C @ (sla.expm(aug * ti) @ z0)[:n])[0])
+        else:
+            z = sla.expm(hold * (ti - 8.0)) @ np.concatenate([x8, [1.0]])
+            want.append((C @ z[:n])[0])
+    np.testing.assert_allclose(got, want, atol=1e-11)
+
+
+@pytest.mark.parametrize("source", ["reference", "torque"])
+def test_closed_loop_exact_response_is_the_limit_of_finite_elements(source):
+    from flexhub import PD
+    from flexhub.lti.profiles import Pulse, VersineAngle
+
+    prof = VersineAngle(1.0, 6.0) if source == "reference" else Pulse(1.0, 0.5)
+    t = np.linspace(0.0, 10.0, 21)
+    ex = ExactModel(P).closed_loop(PD(500.0, 100.0)).forced_response(t, prof, ("tip",), source)
+    errs = []
+    for e in (3, 6, 12):
+        fe = FiniteElementModel(P, e).closed_loop(PD(500.0, 100.0))
+        y = fe.forced_response(t, prof, ("tip",), source)["tip"]
+        errs.append(np.max(np.abs(y - ex["tip"])) / np.max(np.abs(ex["tip"])))
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-4, errs

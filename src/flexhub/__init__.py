@@ -37,6 +37,7 @@ from .lti.profiles import (
     SmoothBangBang,
     Step,
     Versine,
+    VersineAngle,
     rest_to_rest,
 )
 from .lti.statespace import StateSpaceModel
@@ -76,6 +77,7 @@ __all__ = [
     "Step",
     "TimeResponse",
     "Versine",
+    "VersineAngle",
     "__version__",
     "closed_loop",
     "convergence",

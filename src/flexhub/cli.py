@@ -29,7 +29,7 @@ from .exact.transfer import ExactModel
 from .feedback.closed_loop import ExactClosedLoop
 from .feedback.controllers import PD
 from .feedback.roots import CertificationError
-from .lti.profiles import rest_to_rest
+from .lti.profiles import VersineAngle, rest_to_rest
 from .model import Model, Output
 from .report.paper import compute
 from .report.write import write_report
@@ -317,13 +317,22 @@ def cmd_loop(args: argparse.Namespace) -> int:
 def cmd_slew(args: argparse.Namespace) -> int:
     s = _system(args)
     model = _model(s, args.method, args.size)
-    profile = rest_to_rest(args.profile, args.angle, args.duration, s.total_inertia)
     t_end = args.t_end if args.t_end is not None else 1.5 * args.duration
     t = np.linspace(0.0, t_end, args.num)
     outputs = tuple(o.strip() for o in args.outputs.split(",") if o.strip())
-    if isinstance(model, ExactModel):
+    if (args.kp is None) != (args.kd is None):
+        raise UsageError("--kp and --kd go together: give both for a closed-loop slew")
+    if args.kp is not None:
+        # closed loop: the hub PD follows the smooth versine angle trajectory
+        profile = VersineAngle(args.angle, args.duration)
+        loop = model.closed_loop(PD(args.kp, args.kd), sensor="hub")
+        kw = {"tol": args.tol} if isinstance(loop, ExactClosedLoop) else {}
+        resp = loop.forced_response(t, profile, outputs, **kw)
+    elif isinstance(model, ExactModel):
+        profile = rest_to_rest(args.profile, args.angle, args.duration, s.total_inertia)
         resp = model.forced_response(t, profile, outputs, tol=args.tol)
     else:
+        profile = rest_to_rest(args.profile, args.angle, args.duration, s.total_inertia)
         resp = model.forced_response(t, profile, outputs)
     if args.plot:
         _need_matplotlib("--plot")
@@ -338,14 +347,17 @@ def cmd_slew(args: argparse.Namespace) -> int:
         print(resp.to_json())
         return 0
     print(f"{model.name}, {profile.name}, {s.name}")
-    print(f"rest-to-rest slew of {args.angle:g} rad in {args.duration:g} s; {resp.n_modes} modes")
+    what = "closed-loop (hub PD)" if args.kp is not None else "open-loop rest-to-rest"
+    count = "poles" if args.kp is not None else "modes"
+    print(f"{what} slew of {args.angle:g} rad in {args.duration:g} s; {resp.n_modes} {count}")
     for name, y in resp.outputs.items():
         print(
             f"  {name:<16} peak |y| {np.max(np.abs(y)):.6g} {resp.units[name]}; "
             f"bound on the left-out modes {resp.bound[name]:.2e}"
         )
-    print(f"  rigid angle at the end of the profile: {resp.rigid_angle:.12g} rad")
-    print(f"  residual vibration energy after it: {resp.residual_energy:.6g}")
+    if args.kp is None:
+        print(f"  rigid angle at the end of the profile: {resp.rigid_angle:.12g} rad")
+        print(f"  residual vibration energy after it: {resp.residual_energy:.6g}")
     return 0
 
 
@@ -459,6 +471,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--t-end", type=_positive_float, default=None, help="end time (1.5 × T)")
     sp.add_argument("--num", type=_positive_int, default=1001, help="time points (1001)")
     sp.add_argument("--tol", type=_positive_float, default=1e-6, help="exact model tolerance")
+    sp.add_argument("--kp", type=_finite_float, default=None, help="hub PD: closed-loop slew")
+    sp.add_argument("--kd", type=_finite_float, default=None, help="hub PD rate gain")
     sp.add_argument("--method", choices=methods, default="exact")
     sp.add_argument("--size", type=_positive_int, default=None)
     sp.add_argument("--csv", metavar="FILE", default=None, help="write t, torque, outputs")
@@ -479,7 +493,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line_warning(
+    message: Warning | str, category: type[Warning], filename: str, lineno: int, line: Any = None
+) -> str:
+    return f"flexhub: warning: {' '.join(str(message).split())}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    warnings.formatwarning = _one_line_warning  # a library warning is one line on stderr
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

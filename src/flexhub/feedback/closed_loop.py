@@ -58,6 +58,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..exact.transfer import ExactModel
 from ..lti.frequency_response import FrequencyResponse
 from ..lti.modal import output_names, power_law_tail
+from ..lti.profiles import Profile, Step
+from ..lti.time_response import TimeResponse, check_times, pole_residue_response
 from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
@@ -196,37 +198,6 @@ class Certificate:
     radius: float
     count: Count
     poles: CArray
-
-
-@dataclass(frozen=True)
-class StepResponse:
-    """Unit-step response of the reference, one array per output (python-control style).
-
-    Parameters
-    ----------
-    t
-        Times (s).
-    outputs
-        Output name (its string form) → response array over t.
-    units
-        Output name → units per unit reference.
-    tail_bound
-        Output name → bound on what the omitted poles add (exact model), else 0.
-    n_poles
-        Poles summed (exact model) or states (approximate).
-    """
-
-    t: FArray
-    outputs: dict[str, FArray]
-    units: dict[str, str] = field(default_factory=dict)
-    tail_bound: dict[str, float] = field(default_factory=dict)
-    n_poles: int = 0
-
-    def __getitem__(self, name: str) -> FArray:
-        return self.outputs[name]
-
-    def __iter__(self) -> Any:
-        return iter(self.outputs)
 
 
 class ClosedLoop(ABC):
@@ -379,16 +350,54 @@ class ClosedLoop(ABC):
         return self.stability().stable
 
     @abstractmethod
-    def step_response(self, t: ArrayLike, outputs: tuple[str, ...] = ("hub",)) -> StepResponse:
-        """The response of ``outputs`` to a unit step of the reference at t = 0."""
+    def forced_response(
+        self, t: ArrayLike, profile: Profile, outputs: Any = ("hub",), source: str = "reference"
+    ) -> TimeResponse:
+        """The response to a reference or disturbance-torque profile, from rest."""
 
-    def _check_t(self, t: ArrayLike) -> FArray:
-        ta = np.asarray(t, dtype=float)
-        if ta.ndim != 1 or ta.size == 0 or not np.all(np.isfinite(ta)):
-            raise ValueError("t must be a non-empty 1-D array of finite times (s)")
-        if np.any(np.diff(ta) < 0) or ta[0] < 0:
-            raise ValueError("t must be sorted and >= 0 (s)")
-        return ta
+    def step_response(self, t: ArrayLike, outputs: Any = ("hub",)) -> TimeResponse:
+        """The response of ``outputs`` to a unit step of the reference at t = 0.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        outputs
+            Output names; ``resp["hub"]``, ``resp["tip"]``, … are arrays over t.
+        """
+        return self.forced_response(t, Step(1.0), outputs)
+
+    def _check_forced(
+        self, t: ArrayLike, profile: Any, outputs: Any, source: str
+    ) -> tuple[FArray, tuple[str, ...], tuple[Output, ...]]:
+        if source not in ("reference", "torque"):
+            raise ValueError(f"source must be 'reference' or 'torque', got {source!r}")
+        if not isinstance(profile, Profile):
+            raise ValueError(
+                f"profile must be a flexhub profile (Step, BangBang, …), got {profile!r}"
+            )
+        names, outs = output_names(self.model.system, outputs)
+        return check_times(t), names, outs
+
+    def _response(
+        self,
+        t: FArray,
+        names: tuple[str, ...],
+        outs: tuple[Output, ...],
+        y: FArray,
+        profile: Profile,
+        n: int,
+        bounds: dict[str, float] | None,
+    ) -> TimeResponse:
+        return TimeResponse(
+            t,
+            {nm: y[j] for j, nm in enumerate(names)},
+            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
+            profile(t),
+            self.name,
+            n,
+            bounds if bounds is not None else {nm: 0.0 for nm in names},
+        )
 
 
 # ====================================================================== approximate plants
@@ -407,8 +416,10 @@ class MatrixClosedLoop(ClosedLoop):
         The channels the law reads (sensors and their rates).
     """
 
-    def _matrices(self, outputs: tuple[Output, ...]) -> tuple[FArray, FArray, FArray, FArray]:
-        """``(A, B, C, D)`` of the closed loop, input r, the given outputs."""
+    def _matrices(
+        self, outputs: tuple[Output, ...], source: str = "reference"
+    ) -> tuple[FArray, FArray, FArray, FArray]:
+        """``(A, B, C, D)`` of the closed loop, input r (or a torque added to u), outputs."""
         ss = self.model.state_space(tuple(self.channels) + tuple(outputs))
         A, B, Cfull, Dfull = ss.A, ss.B, ss.C, ss.D
         k = len(self.channels)
@@ -421,6 +432,9 @@ class MatrixClosedLoop(ClosedLoop):
         if abs(g) < 1e-12:
             raise ValueError("the loop is algebraically ill-posed: 1 − D_k D_y = 0")
         Kx, Kk, Kr = dky @ Cy / g, Ck / g, dkr / g
+        if source == "torque":  # u = (controller) + d: the loop sees d like the feed-through
+            bkr = np.zeros_like(bkr)
+            Kr = np.ones_like(Kr) / g
         top = np.hstack([A + B @ Kx, B @ Kk])
         bot = np.hstack([bky @ (Cy + Dy @ Kx), Ak + bky @ Dy @ Kk])
         Acl = np.vstack([top, bot])
@@ -462,29 +476,38 @@ class MatrixClosedLoop(ClosedLoop):
             self.poles(int(np.sum(ev.imag >= 0))) if ev.size else np.zeros(0, complex),
         )
 
-    def step_response(self, t: ArrayLike, outputs: tuple[str, ...] = ("hub",)) -> StepResponse:
-        """Exact step response of the finite-dimensional loop (eigen-decomposition)."""
-        ta = self._check_t(t)
-        names, outs = output_names(self.model.system, outputs)
-        A, B, C, D = self._matrices(outs)
+    def forced_response(
+        self,
+        t: ArrayLike,
+        profile: Profile,
+        outputs: Any = ("hub",),
+        source: str = "reference",
+    ) -> TimeResponse:
+        """Exact response of the finite-dimensional loop to a reference or torque profile.
+
+        The eigen-decomposition of the closed-loop matrix gives ``T = D + Σ c_k/(s − p_k)``;
+        each term is integrated in closed form over every piece of the profile.
+
+        Parameters
+        ----------
+        t
+            Times (s), sorted, ≥ 0.
+        profile
+            The reference angle r(t) (``source="reference"``) or a disturbance torque added
+            to u (``"torque"``), as a :class:`~flexhub.Profile`.
+        outputs
+            Output names.
+        source
+            ``"reference"`` or ``"torque"``.
+        """
+        ta, names, outs = self._check_forced(t, profile, outputs, source)
+        A, B, C, D = self._matrices(outs, source)
         lam, V = np.linalg.eig(A)
         if np.linalg.cond(V) > 1e10:
-            raise ValueError("the closed-loop matrix is defective: no modal step response")
-        w = np.linalg.solve(V, B[:, 0])
-        cv = C @ V
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # ∫₀ᵗ e^{λτ} dτ = (e^{λt} − 1)/λ, and t at λ = 0
-            g = np.where(
-                lam[:, None] == 0, ta[None, :], np.expm1(lam[:, None] * ta[None, :]) / lam[:, None]
-            )
-        y = np.real(cv @ (w[:, None] * g)) + D[:, :1]
-        return StepResponse(
-            ta,
-            {nm: y[i] for i, nm in enumerate(names)},
-            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
-            {nm: 0.0 for nm in names},
-            int(A.shape[0]),
-        )
+            raise ValueError("the closed-loop matrix is defective: no modal response")
+        res = (C @ V) * np.linalg.solve(V, B[:, 0])[None, :]
+        y = pole_residue_response(lam.astype(complex), res, np.ones(lam.size), D[:, 0], profile, ta)
+        return self._response(ta, names, outs, y, profile, int(A.shape[0]), None)
 
 
 # ====================================================================== exact plant
@@ -730,73 +753,73 @@ class ExactClosedLoop(ClosedLoop):
         )
 
     # ------------------------------------------------------------------ time domain
-    def step_response(
+    def forced_response(
         self,
         t: ArrayLike,
-        outputs: tuple[str, ...] = ("hub",),
+        profile: Profile,
+        outputs: Any = ("hub",),
+        source: str = "reference",
         tol: float = 1e-10,
         max_poles: int = 400,
-    ) -> StepResponse:
-        """Exact unit-step response of the reference by residues at the certified poles.
+    ) -> TimeResponse:
+        """Exact response to a reference (or torque) profile by residues at certified poles.
 
-        ``y_o(t) = T_o(0) + Σ_k c_k e^{p_k t}`` with ``c_k = Res_{p_k} T_o(s)/s``, a complex
-        pair entering as ``2 Re``. ``T_o(0)`` is exact, so the poles left out enter
-        quasi-statically; what they add is ``Σ_{k>n} c_k e^{p_k t}``, bounded by
-        ``Σ_{k>n} |c_k|`` and estimated from a power-law fit of the last residues. The pole
-        count doubles until that bound is below ``tol`` times the response's peak, up to
-        ``max_poles``.
+        ``T_o(s) = D + Σ_k c_k/(s − p_k)`` (+ conjugates) with ``c_k = Res_{p_k} T_o`` from a
+        trapezoidal rule on a small circle about each certified pole, and D chosen so that
+        ``T_o(0)`` is exact: the poles left out then enter quasi-statically. Each term is
+        integrated in closed form over every piece of the profile. What the left-out poles
+        add beyond their quasi-static part is at most ``Σ_{k>n} |c_k/p_k| · TV(r)``
+        (integration by parts, Re p ≤ 0), estimated from a power-law fit of the last terms;
+        the pole count doubles from 24 until that is below ``tol`` times each output's
+        peak, up to ``max_poles``.
 
         Parameters
         ----------
         t
             Times (s), sorted, ≥ 0.
+        profile
+            The reference r(t) (rad, for a hub sensor) or the disturbance torque.
         outputs
             Output names (``"hub"``, ``"tip"``, ``"moment@0"``, …).
+        source
+            ``"reference"`` or ``"torque"``.
         tol
-            Relative bound on the omitted poles' contribution.
+            Relative bound on the left-out poles.
         max_poles
             Most poles summed.
         """
-        ta = self._check_t(t)
-        names, outs = output_names(self.model.system, outputs)
+        ta, names, outs = self._check_forced(t, profile, outputs, source)
         if self._origin_order():
-            raise ValueError("the closed loop has a pole at s = 0: its step response is unbounded")
+            raise ValueError("the closed loop has a pole at s = 0: its response is unbounded")
+        tv = profile.total_variation()
         n = 24
         while True:
             poles = self.poles(n)
-            res = self._residues(poles, outs)
-            t0 = self._dc_gain(poles, outs)
-            y = {}
-            bounds = {}
-            for j, o in enumerate(names):
-                c = res[j]
-                w = np.where(poles.imag > 0, 2.0, 1.0)
-                terms = w[:, None] * c[:, None] * np.exp(np.outer(poles, ta))
-                yo = (t0[j] + terms.sum(axis=0)).real  # real to rounding: conjugate pairs
-                y[o] = yo
-                peak = max(float(np.max(np.abs(yo))), abs(float(t0[j].real)), 1e-300)
-                bounds[o] = power_law_tail(np.abs(w * c)) / peak
-            if max(bounds.values()) <= tol or n >= max_poles:
+            w = np.where(poles.imag > 0, 2.0, 1.0)
+            res = self._residues(poles, outs, source)
+            dc = self._dc_gain(poles, outs, source)
+            direct = dc.real + np.real(res / poles[None, :]) @ w
+            y = pole_residue_response(poles, res, w, direct, profile, ta)
+            bounds = {
+                nm: power_law_tail(np.abs(w * res[j] / poles)) * tv for j, nm in enumerate(names)
+            }
+            peaks = {nm: max(float(np.max(np.abs(y[j]))), 1e-300) for j, nm in enumerate(names)}
+            ok = all(bounds[nm] <= tol * peaks[nm] for nm in names)
+            if ok or n >= max_poles:
                 break
             n = min(2 * n, max_poles)
-        if max(bounds.values()) > tol:
+        if not ok:
+            worst = max(bounds[nm] / peaks[nm] for nm in names)
             warnings.warn(
-                f"step response: the omitted poles may add {max(bounds.values()):.1e} of the "
-                f"peak (tol {tol:.0e}) with {n} poles",
+                f"forced_response: the omitted poles may add {worst:.1e} of the peak (tol "
+                f"{tol:.0e}) with {n} poles",
                 RuntimeWarning,
                 stacklevel=2,
             )
-        peaks = {k: max(float(np.max(np.abs(v))), 1e-300) for k, v in y.items()}
-        return StepResponse(
-            ta,
-            y,
-            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
-            {k: bounds[k] * peaks[k] for k in y},
-            int(n),
-        )
+        return self._response(ta, names, outs, y, profile, n, bounds)
 
-    def _residues(self, poles: CArray, outs: tuple[Output, ...]) -> CArray:
-        """``Res_{p} T_o(s)/s`` at each pole, by the trapezoidal rule on a small circle."""
+    def _residues(self, poles: CArray, outs: tuple[Output, ...], source: str) -> CArray:
+        """``Res_p T_o(s)`` at each pole, by the trapezoidal rule on a small circle."""
         allp = np.concatenate([poles, poles.conj(), [0.0]])
         d = np.abs(poles[:, None] - allp[None, :])
         d[d == 0] = np.inf
@@ -806,20 +829,20 @@ class ExactClosedLoop(ClosedLoop):
         pts = poles[:, None] + rho[:, None] * ang[None, :]
         out = np.empty((len(outs), poles.size), dtype=complex)
         for j, o in enumerate(outs):
-            f = self.transfer(pts, o) / pts
+            f = self.transfer(pts, o, source)
             out[j] = np.mean(f * (pts - poles[:, None]), axis=1)
         return out
 
-    def _dc_gain(self, poles: CArray, outs: tuple[Output, ...]) -> CArray:
+    def _dc_gain(self, poles: CArray, outs: tuple[Output, ...], source: str) -> CArray:
         """``T_o(0)``: the mean of T_o on a small circle about 0 (exact for analytic T)."""
         rho = 0.25 * float(np.min(np.abs(poles)))
         pts = rho * np.exp(2j * np.pi * (np.arange(32) + 0.5) / 32)
-        return np.array([np.mean(self.transfer(pts, o)) for o in outs])
+        return np.array([np.mean(self.transfer(pts, o, source)) for o in outs])
 
 
 def _ref_units(o: Output) -> str:
-    """Units of a reference-step response: the output's per unit of the reference angle."""
-    return o.units.replace("per unit torque", "per rad of reference")
+    """Units of a response to a profile: the output's own (the profile carries its units)."""
+    return o.units.replace(" per unit torque", "")
 
 
 def _unique(roots: CArray) -> CArray:
@@ -841,6 +864,5 @@ __all__ = [
     "MatrixClosedLoop",
     "PoleTable",
     "Stability",
-    "StepResponse",
     "closed_loop",
 ]

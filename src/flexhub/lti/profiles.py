@@ -1,6 +1,7 @@
-"""Torque profiles: exact pieces, exact Laplace transforms, and rest-to-rest sizing.
+"""Torque (and reference) profiles: exact pieces, exact Laplace transforms, rest-to-rest sizing.
 
-A profile is a sum of pieces on half-open intervals [a, b), each
+A profile is a sum of pieces on half-open intervals [a, b) (they may overlap; ``p + q`` adds
+two profiles), each
 ``u(t) = Re Σ_k c_k (t − a)^k e^{α (t − a)}`` with one exponent α per piece: α = 0 gives a
 polynomial (step, bang-bang, ramps), α = iΩ a sinusoid (versine). Responses are then
 integrated in closed form piece by piece (:mod:`flexhub.lti.time_response`), with no
@@ -15,7 +16,6 @@ linearly over a time τ.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -61,7 +61,7 @@ class Profile:
     Parameters
     ----------
     pieces
-        The pieces, non-overlapping, in time order.
+        The pieces; where they overlap, they add.
     name
         Display name.
     """
@@ -72,14 +72,20 @@ class Profile:
 
     def __post_init__(self) -> None:
         ends = [(p.start, p.end) for p in self.pieces]
-        for (_, b), (c, _) in itertools.pairwise(ends):
-            if c < b - 1e-15 * max(abs(b), 1.0):
-                raise ValueError("profile pieces overlap: give them in time order")
         for a, b in ends:
             if not (math.isfinite(a) and a >= 0 and b > a):
                 raise ValueError(f"a profile piece [{a}, {b}) is empty or starts before 0")
         bp = sorted({v for ab in ends for v in ab if math.isfinite(v)})
         object.__setattr__(self, "breakpoints", np.asarray(bp, dtype=float))
+
+    def __add__(self, other: Profile) -> Profile:
+        if not isinstance(other, Profile):
+            return NotImplemented
+        return Profile(self.pieces + other.pieces, f"{self.name} + {other.name}")
+
+    def active(self, a: float) -> list[Piece]:
+        """The pieces active on the segment that starts at breakpoint ``a``."""
+        return [p for p in self.pieces if p.start <= a < p.end]
 
     @property
     def end(self) -> float:
@@ -93,7 +99,7 @@ class Profile:
         for p in self.pieces:
             sel = (ta >= p.start) & (ta < p.end)
             if sel.any():
-                out[sel] = _piece_value(p, ta[sel] - p.start)
+                out[sel] += _piece_value(p, ta[sel] - p.start)
         return out
 
     def laplace(self, s: ArrayLike) -> CArray:
@@ -116,26 +122,30 @@ class Profile:
         return out
 
     def total_variation(self) -> float:
-        """∫|du|: the sum of the jumps and the variation inside the pieces (torque units)."""
+        """∫|du|: the jumps at the breakpoints and the variation within the segments."""
+        pts = [0.0, *[float(x) for x in self.breakpoints if x > 0]]
         tv = 0.0
-        prev_end, prev_val = 0.0, 0.0
-        for p in self.pieces:
-            start_val = float(_piece_value(p, np.zeros(1))[0])
-            if abs(p.start - prev_end) > 0:
-                prev_val = 0.0 if p.start > prev_end else prev_val
-            tv += abs(start_val - prev_val)
-            T = p.end - p.start
-            if math.isfinite(T):
-                x = np.linspace(0.0, T, 2001)
-                v = _piece_value(p, x)
+        left = 0.0  # u just before the current breakpoint (0 before the profile)
+        for k, a in enumerate(pts):
+            b = pts[k + 1] if k + 1 < len(pts) else a + 1.0
+            pieces = self.active(a)
+            tv += abs(self._sum(pieces, a, np.array([a]))[0] - left)
+            if k + 1 < len(pts):
+                x = np.linspace(a, b, 2001)
+                v = self._sum(pieces, a, x)
                 tv += float(np.sum(np.abs(np.diff(v))))
-                prev_val = float(v[-1])
-                prev_end = p.end
+                left = float(v[-1])
             else:
-                prev_val, prev_end = start_val, math.inf
-        if math.isfinite(prev_end):
-            tv += abs(prev_val)  # back to zero after the last piece
+                left = 0.0
         return tv
+
+    @staticmethod
+    def _sum(pieces: list[Piece], a: float, x: FArray) -> FArray:
+        """Σ of the pieces at times x of the segment starting at a (left limit at its end)."""
+        out = np.zeros(x.shape)
+        for p in pieces:
+            out += _piece_value(p, x - p.start)
+        return out
 
 
 def _piece_value(p: Piece, sigma: FArray) -> FArray:
@@ -255,6 +265,25 @@ def Samples(t: ArrayLike, u: ArrayLike, hold: bool = False) -> Profile:
         slope = 0.0 if hold else (ua[i + 1] - ua[i]) / dt
         pieces.append(Piece(float(ta[i]), float(ta[i + 1]), (float(ua[i]), slope)))
     return Profile(tuple(pieces), f"samples ({'held' if hold else 'linear'})")
+
+
+def VersineAngle(angle: float, duration: float) -> Profile:
+    """The smooth slew trajectory ``θ_f (1 − cos(πt/T))/2`` on (0, T), then ``θ_f``: a reference.
+
+    Parameters
+    ----------
+    angle
+        θ_f (rad).
+    duration
+        T (s).
+    """
+    th, T = float(angle), _check("duration", duration)
+    if not math.isfinite(th):
+        raise ValueError(f"angle = {angle!r} is not allowed: it must be finite")
+    ramp = Profile(
+        (Piece(0.0, T, (th / 2,)), Piece(0.0, T, (-th / 2 + 0j,), 1j * math.pi / T)), "versine"
+    )
+    return Profile((*ramp.pieces, Piece(T, math.inf, (th,))), f"versine angle {th:g} rad, {T:g} s")
 
 
 def rest_to_rest(

@@ -146,6 +146,14 @@ def _terms(piece: Piece) -> list[tuple[tuple[complex, ...], complex, float]]:
     return [(piece.coef, piece.alpha, 0.5), (conj, piece.alpha.conjugate(), 0.5)]
 
 
+def _forced_sum(lam: CArray, pieces: list[Piece], sigma: FArray, e1: CArray) -> CArray:
+    """:func:`_forced` summed over the pieces active on a segment (the integral is linear)."""
+    acc = np.zeros(e1.shape, dtype=complex)
+    for p in pieces:
+        acc += _forced(lam, p, sigma, e1)
+    return acc
+
+
 def _forced(lam: CArray, piece: Piece | None, sigma: FArray, e1: CArray) -> CArray:
     """``J(λ) = ∫₀^σ e^{λ(σ−τ)} u(a + τ) dτ``, rows λ, columns σ, given ``e1 = e^{λσ}``.
 
@@ -189,13 +197,12 @@ def _forced(lam: CArray, piece: Piece | None, sigma: FArray, e1: CArray) -> CArr
     return acc
 
 
-def _rigid(piece: Piece | None, sigma: FArray) -> tuple[FArray, FArray]:
-    """``(∫₀^σ (σ−τ) u dτ, ∫₀^σ u dτ)`` over one piece, per σ."""
-    if piece is None:
-        return np.zeros(sigma.shape), np.zeros(sigma.shape)
+def _rigid(pieces: list[Piece], sigma: FArray) -> tuple[FArray, FArray]:
+    """``(∫₀^σ (σ−τ) u dτ, ∫₀^σ u dτ)`` over one segment's pieces, per σ."""
     d2 = np.zeros(sigma.shape, dtype=complex)
     d1 = np.zeros(sigma.shape, dtype=complex)
-    for coef, alpha, weight in _terms(piece):
+    terms = [tm for piece in pieces for tm in _terms(piece)]
+    for coef, alpha, weight in terms:
         mom = _moments(len(coef), np.full(sigma.shape, alpha), sigma)
         for k, ck in enumerate(coef):
             if ck:
@@ -285,14 +292,14 @@ def modal_response(
     edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
     end_state = np.full((2, n + 1), np.nan)
     for a, e in itertools.pairwise(edges):
-        piece = next((p for p in profile.pieces if p.start <= a < p.end), None)
+        pieces = profile.active(a)
         sel = np.flatnonzero((t >= a) & (t < e))
         blocks = [sel[i : i + _CHUNK] for i in range(0, sel.size, _CHUNK)]
         last = [None] if math.isfinite(e) else []
         for blk in [*blocks, *last]:
             sig = np.array([e - a]) if blk is None else t[blk] - a
             e1 = np.exp(np.outer(lam, sig))
-            J = _forced(lam, piece, sig, e1)
+            J = _forced_sum(lam, pieces, sig, e1)
             qf = (
                 -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
                 + e1.imag * qda[1:, None]
@@ -303,7 +310,7 @@ def modal_response(
                 + np.imag(lam[:, None] * e1) * qda[1:, None]
                 + b[:, None] * np.imag(lam[:, None] * J)
             ) * inv_wd
-            r2, r1 = _rigid(piece, sig)
+            r2, r1 = _rigid(pieces, sig)
             q0 = qa[0] + qda[0] * sig + b0 * r2
             qd0 = qda[0] + b0 * r1
             if blk is None:  # the state at the end of the segment, for the next one
@@ -316,3 +323,39 @@ def modal_response(
                 np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
             )
     return y, end_state
+
+
+def pole_residue_response(
+    poles: CArray,
+    residues: CArray,
+    weights: FArray,
+    direct: FArray,
+    profile: Profile,
+    t: FArray,
+) -> FArray:
+    """``y(t) = D r(t) + Σ_k w_k Re[c_k z_k(t)]``, ``z_k = ∫₀ᵗ e^{p_k (t−τ)} r(τ) dτ``.
+
+    The response of ``T(s) = D + Σ_k c_k/(s − p_k)`` (+ conjugates, through ``w_k = 2``) to
+    a profile, from rest: each z_k carried exactly from piece to piece,
+    ``z(a + σ) = e^{pσ} z(a) + J_p(σ)`` with J the closed-form piece integral of
+    :func:`_forced`. ``poles`` (m,), ``residues`` (outputs, m), ``weights`` (m,),
+    ``direct`` (outputs,); returns (outputs, len(t)).
+    """
+    y = np.zeros((residues.shape[0], t.size))
+    z = np.zeros(poles.size, dtype=complex)
+    edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
+    cw = residues * weights[None, :]
+    for a, e in itertools.pairwise(edges):
+        pieces = profile.active(a)
+        sel = np.flatnonzero((t >= a) & (t < e))
+        blocks = [sel[i : i + _CHUNK] for i in range(0, sel.size, _CHUNK)]
+        last = [None] if math.isfinite(e) else []
+        for blk in [*blocks, *last]:
+            sig = np.array([e - a]) if blk is None else t[blk] - a
+            e1 = np.exp(np.outer(poles, sig))
+            zz = e1 * z[:, None] + _forced_sum(poles, pieces, sig, e1)
+            if blk is None:
+                z = zz[:, 0]
+                continue
+            y[:, blk] = np.real(cw @ zz)
+    return y + direct[:, None] * profile(t)[None, :]
