@@ -158,12 +158,15 @@ SYSTEMS = {
 }
 
 
-def closed_loop_det_mp(system: HubBeam, s, den, nums, channels, dps: int | None = None, ref=None):
+def closed_loop_det_mp(
+    system: HubBeam, s, den, nums, channels, dps: int | None = None, ref=None, out=None
+):
     """det of the 5×5 boundary-value problem with the feedback law in the hub row.
 
     With ``ref`` (the reference numerator's coefficients) it returns ``(det, num)`` instead,
     ``num`` the Cramer numerator of θ for the right-hand side ``ref(s)·r`` in the hub row,
-    so that the closed-loop θ/r is ``num/det``.
+    so that the closed-loop θ/r is ``num/det``; with ``out = x`` as well, the numerator of
+    the deflection ȳ(x) = w(x) − (r + x)θ instead, Σ_j c_j det(M with column j the rhs).
 
     The hub row is den(s)·[I_hub s² θ + EI (r w'''(0) − w''(0))] + Σ num_i(s) y_i, with each
     channel y_i = (kind, x, rate) one of θ, ȳ(x), ȳ'(x), EI w''(x), times s for a rate. The
@@ -238,11 +241,19 @@ def closed_loop_det_mp(system: HubBeam, s, den, nums, channels, dps: int | None 
         det = mp.det(M)
         if ref is None:
             return det
-        Mt = M.copy()
-        for i in range(5):
-            Mt[i, 4] = 0
-        Mt[4, 4] = poly(ref)
-        return det, mp.det(Mt)
+
+        def cramer(col):
+            Mt = M.copy()
+            for i in range(5):
+                Mt[i, col] = 0
+            Mt[4, col] = poly(ref)
+            return mp.det(Mt)
+
+        if out is None:
+            return det, cramer(4)
+        vx = phis(out)[0]
+        row = [*vx, -(r + mp.mpf(out))]
+        return det, sum(row[j] * cramer(j) for j in range(5))
 
 
 def closed_loop_pole_mp(system: HubBeam, guess: complex, den, nums, channels) -> complex:

@@ -173,7 +173,9 @@ def test_property_certified_rhp_poles_match_an_independent_contour(system, kp, k
         return
     cert = loop.certificate(m)
     p = cert.poles  # every pole within the radius: can be a few more than m
-    if not np.all(np.abs(p.real) > 1e3 * np.finfo(float).eps * np.abs(p)) or not np.any(p.real > 0):
+    # the line at half the least positive real part must stay well clear of rounding noise
+    # in F (near a zero |F| ~ |F'| x0), so only well-separated cases are checked
+    if not np.all(np.abs(p.real) > 1e-8 * np.abs(p)) or not np.any(p.real > 0):
         return
     counted, found = _right_count(loop, cert)
     assert counted == found
@@ -274,16 +276,21 @@ def test_step_response_matches_an_mpmath_residue_sum():
     # reference entering as kp·r; poles refined in mpmath; 30 poles (the rest add < 1e-12)
     args = ([1], [[kp], [kd]], PD_CHANNELS)
     ref = np.zeros(t.size)
+    tip = np.zeros(t.size)
     with mp.workdps(30):
         for p in loop.poles(30):
             pm = mp.mpc(closed_loop_pole_mp(system, p, *args))
             D = lambda z: closed_loop_det_mp(system, z, *args)  # noqa: E731
+            dD = pm * mp.diff(D, pm)
             num = closed_loop_det_mp(system, pm, *args, ref=[kp])[1]
-            c = num / (pm * mp.diff(D, pm))
+            num_tip = closed_loop_det_mp(system, pm, *args, ref=[kp], out=system.length)[1]
             w = 2 if abs(p.imag) > 0 else 1
-            ref += np.array([float(mp.re(w * c * mp.exp(pm * ti))) for ti in t])
+            for acc, nn in ((ref, num), (tip, num_tip)):
+                acc += np.array([float(mp.re(w * nn / dD * mp.exp(pm * ti))) for ti in t])
     ref += 1.0  # T(0) = 1 for hub PD
     np.testing.assert_allclose(resp["hub"], ref, atol=1e-8)
+    # the tip: T_tip(0) = 0 (no static deflection once the slew is over)
+    np.testing.assert_allclose(resp["tip"], tip, atol=1e-6 * np.max(np.abs(tip)))
     assert resp["hub"][0] == pytest.approx(0.0, abs=1e-8)  # from rest
     assert resp["hub"].shape == resp["tip"].shape == t.shape
     assert resp.bound["hub"] < 1e-8

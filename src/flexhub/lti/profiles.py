@@ -190,13 +190,31 @@ def moment_integral(k: int, beta: ArrayLike, T: float) -> CArray:
 
 # ----------------------------------------------------------------------------- profiles
 def Step(amplitude: float, start: float = 0.0) -> Profile:
-    """``u = amplitude`` from ``start`` on (torque units, s)."""
+    """``u = amplitude`` from ``start`` on.
+
+    Parameters
+    ----------
+    amplitude
+        The step (torque units, or rad for a reference).
+    start
+        When it starts (s), ≥ 0.
+    """
     a = float(amplitude)
     return Profile((Piece(_check("start", start, False), math.inf, (a,)),), f"step {a:g}")
 
 
 def Pulse(amplitude: float, duration: float, start: float = 0.0) -> Profile:
-    """``u = amplitude`` on ``[start, start + duration)``."""
+    """``u = amplitude`` on ``[start, start + duration)``.
+
+    Parameters
+    ----------
+    amplitude
+        The level (torque units).
+    duration
+        How long (s), > 0.
+    start
+        When it starts (s), ≥ 0.
+    """
     a, T, t0 = float(amplitude), _check("duration", duration), _check("start", start, False)
     return Profile((Piece(t0, t0 + T, (a,)),), f"pulse {a:g} × {T:g} s")
 
@@ -216,7 +234,17 @@ def BangBang(amplitude: float, duration: float) -> Profile:
 
 
 def BangCoastBang(amplitude: float, burn: float, duration: float) -> Profile:
-    """``+U`` on (0, t_b), coast, ``−U`` on (T − t_b, T)."""
+    """``+U`` on (0, t_b), coast, ``−U`` on (T − t_b, T).
+
+    Parameters
+    ----------
+    amplitude
+        U (torque units).
+    burn
+        t_b (s), at most T/2.
+    duration
+        T (s).
+    """
     U, tb, T = float(amplitude), _check("burn", burn), _check("duration", duration)
     if 2 * tb > T:
         raise ValueError(f"burn = {burn!r} is out of range: it must be at most duration/2")
@@ -225,7 +253,15 @@ def BangCoastBang(amplitude: float, burn: float, duration: float) -> Profile:
 
 
 def Versine(amplitude: float, duration: float) -> Profile:
-    """``u = A cos(πt/T)`` on (0, T): the torque of the versine angle θ_f (1 − cos πt/T)/2."""
+    """``u = A cos(πt/T)`` on (0, T): the torque of the versine angle θ_f (1 − cos πt/T)/2.
+
+    Parameters
+    ----------
+    amplitude
+        A (torque units); ``A = J θ_f π²/(2T²)`` for a rest-to-rest slew of θ_f.
+    duration
+        T (s).
+    """
     A, T = float(amplitude), _check("duration", duration)
     return Profile((Piece(0.0, T, (A + 0j,), 1j * math.pi / T),), f"versine {A:g}, {T:g} s")
 
@@ -235,6 +271,15 @@ def SmoothBangBang(amplitude: float, duration: float, ramp: float) -> Profile:
 
     ``u`` rises 0 → U over (0, τ), holds, falls U → −U over (T/2 − τ, T/2 + τ), holds, and
     returns to 0 over (T − τ, T). Antisymmetric about T/2, so rest-to-rest.
+
+    Parameters
+    ----------
+    amplitude
+        U (torque units).
+    duration
+        T (s).
+    ramp
+        τ (s), at most T/4.
     """
     U, T, tau = float(amplitude), _check("duration", duration), _check("ramp", ramp)
     if 4 * tau > T:
@@ -251,7 +296,17 @@ def SmoothBangBang(amplitude: float, duration: float, ramp: float) -> Profile:
 
 
 def Samples(t: ArrayLike, u: ArrayLike, hold: bool = False) -> Profile:
-    """A profile from samples: piecewise linear between them, or held (zero-order hold)."""
+    """A profile from samples: piecewise linear between them, or held (zero-order hold).
+
+    Parameters
+    ----------
+    t
+        Sample times (s), strictly increasing, ≥ 0; the profile ends at the last.
+    u
+        Sample values (torque units).
+    hold
+        Hold each value until the next sample instead of interpolating linearly.
+    """
     ta, ua = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
     if ta.ndim != 1 or ta.shape != ua.shape or ta.size < 2:
         raise ValueError("t and u must be 1-D arrays of the same length >= 2")
