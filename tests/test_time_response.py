@@ -82,7 +82,7 @@ def test_the_reference_itself_has_converged(mp_residues):
     assert abs(rt[-1]) / w[-1] ** 2 * tv < 1e-10 * 0.04  # tip peak ~0.04 ft
 
 
-def _fe_reference(fe, profile, t):
+def _fe_reference(fe, profile, t, full=False):
     """scipy.linalg.expm of M q̈ + K q = e_θ u, augmented with the input's own generator.
 
     On each piece u is a constant (ẇ = 0, u = w) or A cos(Ωσ) (ċ = −Ω s, ṡ = Ω c, u = A c),
@@ -94,7 +94,7 @@ def _fe_reference(fe, profile, t):
     n = M.shape[0]
     Mi = np.linalg.inv(M)
     x = np.zeros(2 * n)
-    out = np.zeros((n, t.size))
+    out = np.zeros((2 * n if full else n, t.size))
     edges = [0.0, *[float(b) for b in profile.breakpoints if b > 0], np.inf]
     for a, b in itertools.pairwise(edges):
         piece = next((p for p in profile.pieces if p.start <= a < p.end), None)
@@ -109,7 +109,7 @@ def _fe_reference(fe, profile, t):
         z0 = np.concatenate([x, [1.0, 0.0]])
         sel = np.flatnonzero((t >= a) & (t < b))
         for i in sel:
-            out[:, i] = (sla.expm(aug * (t[i] - a)) @ z0)[:n]
+            out[:, i] = (sla.expm(aug * (t[i] - a)) @ z0)[: 2 * n if full else n]
         if np.isfinite(b):
             x = (sla.expm(aug * (b - a)) @ z0)[: 2 * n]
     return out
@@ -265,3 +265,24 @@ def test_closed_loop_exact_response_is_the_limit_of_finite_elements(source):
         y = fe.forced_response(t, prof, ("tip",), source)["tip"]
         errs.append(np.max(np.abs(y - ex["tip"])) / np.max(np.abs(ex["tip"])))
     assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-4, errs
+
+
+def test_structural_energy_matches_the_finite_element_matrices(slew):
+    # ½ ẋᵀMẋ + ½ xᵀKx along the expm trajectory, less the rigid mode's kinetic energy
+    # ½ (φ₀ᵀ M ẋ)² (φ₀ the mass-normalised rigid mode): the energy of the flexible motion
+    fe = FiniteElementModel(P, 6)
+    t = np.array([0.0, 2.5, 5.0, 7.5, 10.0, 12.5])
+    ref = _fe_reference(fe, slew, t, full=True)
+    M, K = fe.mass_matrix.toarray(), fe.stiffness_matrix.toarray()
+    n = M.shape[0]
+    # the rigid mode: θ = 1 with no deflection relative to the rotating frame (K φ₀ = 0)
+    phi0 = np.eye(n)[0] / np.sqrt(M[0, 0])
+    want = []
+    for i in range(t.size):
+        x, v = ref[:n, i], ref[n:, i]
+        total = 0.5 * v @ M @ v + 0.5 * x @ K @ x
+        want.append(total - 0.5 * (phi0 @ M @ v) ** 2)
+    r = fe.forced_response(t, slew, outputs=("energy",))
+    np.testing.assert_allclose(r["energy"], want, rtol=1e-9, atol=1e-15)
+    # undamped: after the slew the energy stays at the residual energy
+    assert r["energy"][-1] == pytest.approx(r.residual_energy, rel=1e-12)

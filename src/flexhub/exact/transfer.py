@@ -425,18 +425,19 @@ class ExactModel(Model):
             raise ValueError(f"torque must be a flexhub profile, got {torque!r}")
         if not (np.isfinite(tol) and tol > 0):
             raise ValueError(f"tol = {tol!r} is out of range: it must be > 0")
-        names, outs = output_names(self.system, outputs)
+        items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
+        names, outs = output_names(self.system, [o for o in items if o != "energy"] or ["hub"])
         tv = torque.total_variation()
         n = min(32, check_count(max_modes, "max_modes"))
         while True:
             mm = self.modal_model(n, static_correction=True)
             resp = mm.forced_response(ta, torque, outputs)
-            bounds = {}
+            bounds = {nm: 0.0 for nm in resp.outputs}  # energy: of the modes summed
             for nm, o in zip(names, outs, strict=True):
                 row, _ = mm.output_row(o)
                 terms = np.abs(row[1:] * mm.theta) / (mm.omega if o.rate else mm.omega**2)
                 bounds[nm] = power_law_tail(terms) * tv
-            peaks = {nm: max(float(np.max(np.abs(resp[nm]))), 1e-300) for nm in names}
+            peaks = {nm: max(float(np.max(np.abs(resp[nm]))), 1e-300) for nm in resp.outputs}
             ok = all(bounds[nm] <= tol * peaks[nm] for nm in names)
             if ok or n >= max_modes:
                 break

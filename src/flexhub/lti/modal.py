@@ -210,7 +210,8 @@ class ModalModel(Model):
         torque
             A :class:`~flexhub.lti.profiles.Profile` (torque units).
         outputs
-            Output names (``"hub"``, ``"hub_rate"``, ``"tip"``, ``"moment@0"``, …).
+            Output names (``"hub"``, ``"hub_rate"``, ``"tip"``, ``"moment@0"``, …), and
+            ``"energy"``: the structural energy ½Σ(q̇² + ω²q²) of the modes this model holds.
 
         Returns
         -------
@@ -223,14 +224,25 @@ class ModalModel(Model):
             raise ValueError(
                 f"torque must be a flexhub profile (BangBang, Versine, …), got {torque!r}"
             )
-        names, outs = output_names(self.system, outputs)
+        items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
+        want_energy = "energy" in items
+        names, outs = output_names(self.system, [o for o in items if o != "energy"] or ["hub"])
         b0 = 1.0 / np.sqrt(self.rigid_inertia)
         rows = [self.output_row(o) for o in outs]
         cq = np.array([r if not o.rate else 0 * r for (r, _), o in zip(rows, outs, strict=True)])
         cv = np.array([r if o.rate else 0 * r for (r, _), o in zip(rows, outs, strict=True)])
-        y, end = modal_response(self.omega, self.damping, self.theta, b0, torque, ta, cq, cv)
+        y, end = modal_response(
+            self.omega, self.damping, self.theta, b0, torque, ta, cq, cv, want_energy
+        )
         u = torque(ta)
         ys = {nm: y[i] + rows[i][1] * u for i, nm in enumerate(names)}
+        units = {
+            nm: o.units.replace(" per unit torque", "") for nm, o in zip(names, outs, strict=True)
+        }
+        if want_energy:
+            ys["energy"], units["energy"] = y[-1], "energy"
+        if "energy" in items and len(items) == 1:
+            ys = {"energy": ys["energy"]}
         amp = np.zeros(0)
         energy = rigid = float("nan")
         if np.all(np.isfinite(end)) and torque.end <= ta[-1]:
@@ -248,7 +260,7 @@ class ModalModel(Model):
             u,
             self.name,
             int(self.omega.size),
-            {nm: 0.0 for nm in names},
+            {nm: 0.0 for nm in ys},
             amp,
             energy,
             rigid,

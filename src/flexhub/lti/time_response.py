@@ -247,8 +247,12 @@ def modal_response(
     t: FArray,
     cq: FArray,
     cv: FArray,
+    energy: bool = False,
 ) -> tuple[FArray, FArray]:
     """Outputs ``y = cq·q + cv·q̇`` over t from rest, and the modal state at the profile's end.
+
+    With ``energy``, one more row: the structural energy ``½ Σ_k (q̇_k² + ω_k² q_k²)`` of the
+    flexible modes (kinetic relative to the rigid motion plus strain; mass-normalised modes).
 
     Parameters
     ----------
@@ -287,7 +291,7 @@ def modal_response(
     wd = omega * np.sqrt(1.0 - zeta * zeta)
     lam = -zeta * omega + 1j * wd
     inv_wd = (1.0 / wd)[:, None]
-    y = np.zeros((cq.shape[0], t.size))
+    y = np.zeros((cq.shape[0] + int(energy), t.size))
     qa, qda = np.zeros(n + 1), np.zeros(n + 1)
     edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
     end_state = np.full((2, n + 1), np.nan)
@@ -319,9 +323,14 @@ def modal_response(
                 if math.isclose(e, profile.end):
                     end_state = np.vstack([qa, qda])
                 continue
-            y[:, blk] = (
+            p = cq.shape[0]
+            y[:p, blk] = (
                 np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
             )
+            if energy:
+                kinetic = np.sum(qdf**2, axis=0)
+                strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
+                y[p, blk] = 0.5 * (kinetic + strain)
     return y, end_state
 
 
