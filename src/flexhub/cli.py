@@ -86,6 +86,14 @@ def _atomic_write(path: str | Path, text: str | None = None, data: bytes | None 
         raise
 
 
+def _save_plot(fig: Any, path: str) -> None:
+    """Render a figure to PNG in a temporary folder, then write it atomically to ``path``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        png = Path(tmp) / "plot.png"
+        plotting.save(fig, str(png))
+        _atomic_write(path, data=png.read_bytes())
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -224,10 +232,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
         _need_matplotlib("--plot")
         unit = "" if out.kind == "bending_moment" else out.units
         fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [unit])[0]
-        with tempfile.TemporaryDirectory() as tmp:
-            png = Path(tmp) / "plot.png"
-            plotting.save(fig, str(png))
-            _atomic_write(args.plot, data=png.read_bytes())
+        _save_plot(fig, args.plot)
     if args.csv:
         _atomic_write(args.csv, buf.getvalue())
     if args.json:
@@ -260,10 +265,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
     if args.plot:
         _need_matplotlib("--plot")
         fig = plotting.loop_plot(loop, args.n)[0]
-        with tempfile.TemporaryDirectory() as tmp:
-            png = Path(tmp) / "plot.png"
-            plotting.save(fig, str(png))
-            _atomic_write(args.plot, data=png.read_bytes())
+        _save_plot(fig, args.plot)
     if args.json:
         data = {
             "controller": loop.controller.name,
@@ -337,10 +339,7 @@ def cmd_slew(args: argparse.Namespace) -> int:
     if args.plot:
         _need_matplotlib("--plot")
         fig = plotting.time_plot(resp)[0]
-        with tempfile.TemporaryDirectory() as tmp:
-            png = Path(tmp) / "plot.png"
-            plotting.save(fig, str(png))
-            _atomic_write(args.plot, data=png.read_bytes())
+        _save_plot(fig, args.plot)
     if args.csv:
         _atomic_write(args.csv, resp.to_csv())
     if args.json:

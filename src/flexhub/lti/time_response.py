@@ -238,6 +238,21 @@ def _moments(jmax: int, beta: CArray, sigma: FArray) -> list[CArray]:
     return out
 
 
+def _blocks(profile: Profile, t: FArray) -> Any:
+    """Walk the profile's segments: yield ``(pieces, block, σ)`` for each block of times in
+    a segment (σ = t − segment start), then ``(pieces, None, [length])`` at its end, where
+    the state is carried to the next segment."""
+    edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
+    for a, e in itertools.pairwise(edges):
+        pieces = profile.active(a)
+        sel = np.flatnonzero((t >= a) & (t < e))
+        for i in range(0, sel.size, _CHUNK):
+            blk = sel[i : i + _CHUNK]
+            yield pieces, blk, t[blk] - a
+        if math.isfinite(e):
+            yield pieces, None, np.array([e - a])
+
+
 def modal_response(
     omega: FArray,
     zeta: float,
@@ -293,44 +308,39 @@ def modal_response(
     inv_wd = (1.0 / wd)[:, None]
     y = np.zeros((cq.shape[0] + int(energy), t.size))
     qa, qda = np.zeros(n + 1), np.zeros(n + 1)
-    edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
     end_state = np.full((2, n + 1), np.nan)
-    for a, e in itertools.pairwise(edges):
-        pieces = profile.active(a)
-        sel = np.flatnonzero((t >= a) & (t < e))
-        blocks = [sel[i : i + _CHUNK] for i in range(0, sel.size, _CHUNK)]
-        last = [None] if math.isfinite(e) else []
-        for blk in [*blocks, *last]:
-            sig = np.array([e - a]) if blk is None else t[blk] - a
-            e1 = np.exp(np.outer(lam, sig))
-            J = _forced_sum(lam, pieces, sig, e1)
-            qf = (
-                -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
-                + e1.imag * qda[1:, None]
-                + b[:, None] * J.imag
-            ) * inv_wd
-            qdf = (
-                -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
-                + np.imag(lam[:, None] * e1) * qda[1:, None]
-                + b[:, None] * np.imag(lam[:, None] * J)
-            ) * inv_wd
-            r2, r1 = _rigid(pieces, sig)
-            q0 = qa[0] + qda[0] * sig + b0 * r2
-            qd0 = qda[0] + b0 * r1
-            if blk is None:  # the state at the end of the segment, for the next one
-                qa = np.concatenate([q0, qf[:, 0]])
-                qda = np.concatenate([qd0, qdf[:, 0]])
-                if math.isclose(e, profile.end):
-                    end_state = np.vstack([qa, qda])
-                continue
-            p = cq.shape[0]
-            y[:p, blk] = (
-                np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
-            )
-            if energy:
-                kinetic = np.sum(qdf**2, axis=0)
-                strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
-                y[p, blk] = 0.5 * (kinetic + strain)
+    elapsed = 0.0
+    for pieces, blk, sig in _blocks(profile, t):
+        e1 = np.exp(np.outer(lam, sig))
+        J = _forced_sum(lam, pieces, sig, e1)
+        qf = (
+            -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
+            + e1.imag * qda[1:, None]
+            + b[:, None] * J.imag
+        ) * inv_wd
+        qdf = (
+            -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
+            + np.imag(lam[:, None] * e1) * qda[1:, None]
+            + b[:, None] * np.imag(lam[:, None] * J)
+        ) * inv_wd
+        r2, r1 = _rigid(pieces, sig)
+        q0 = qa[0] + qda[0] * sig + b0 * r2
+        qd0 = qda[0] + b0 * r1
+        if blk is None:  # the state at the end of the segment, for the next one
+            qa = np.concatenate([q0, qf[:, 0]])
+            qda = np.concatenate([qd0, qdf[:, 0]])
+            elapsed += float(sig[0])
+            if math.isclose(elapsed, profile.end):
+                end_state = np.vstack([qa, qda])
+            continue
+        p = cq.shape[0]
+        y[:p, blk] = (
+            np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
+        )
+        if energy:
+            kinetic = np.sum(qdf**2, axis=0)
+            strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
+            y[p, blk] = 0.5 * (kinetic + strain)
     return y, end_state
 
 
@@ -352,19 +362,12 @@ def pole_residue_response(
     """
     y = np.zeros((residues.shape[0], t.size))
     z = np.zeros(poles.size, dtype=complex)
-    edges = [0.0, *[float(x) for x in profile.breakpoints if x > 0], math.inf]
     cw = residues * weights[None, :]
-    for a, e in itertools.pairwise(edges):
-        pieces = profile.active(a)
-        sel = np.flatnonzero((t >= a) & (t < e))
-        blocks = [sel[i : i + _CHUNK] for i in range(0, sel.size, _CHUNK)]
-        last = [None] if math.isfinite(e) else []
-        for blk in [*blocks, *last]:
-            sig = np.array([e - a]) if blk is None else t[blk] - a
-            e1 = np.exp(np.outer(poles, sig))
-            zz = e1 * z[:, None] + _forced_sum(poles, pieces, sig, e1)
-            if blk is None:
-                z = zz[:, 0]
-                continue
-            y[:, blk] = np.real(cw @ zz)
+    for pieces, blk, sig in _blocks(profile, t):
+        e1 = np.exp(np.outer(poles, sig))
+        zz = e1 * z[:, None] + _forced_sum(poles, pieces, sig, e1)
+        if blk is None:
+            z = zz[:, 0]
+            continue
+        y[:, blk] = np.real(cw @ zz)
     return y + direct[:, None] * profile(t)[None, :]
