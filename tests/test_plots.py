@@ -45,3 +45,26 @@ def _close_figures():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def test_beam_snapshots_and_animation(tmp_path):
+    import flexhub
+
+    P = HubBeam.paper()
+    m = flexhub.FiniteElementModel(P, 6)
+    prof = flexhub.rest_to_rest("bang-bang", 1.0, 10.0, P.total_inertia)
+    _fig, axes, lines = plotting.beam_snapshots(m, prof, [0.0, 5.0, 10.0], exaggeration=10.0)
+    assert "× 10" in axes[0, 0].get_title()
+    # the last snapshot's root sits on the hub circle at the hub angle
+    th = m.forced_response([10.0], prof, ("hub",))["hub"][0]
+    beams = [ln for ln in lines if len(ln.get_xdata()) == 41]
+    x, y = beams[-1].get_data()
+    assert np.hypot(x[0], y[0]) == pytest.approx(P.hub_radius)
+    assert np.arctan2(y[0], x[0]) == pytest.approx(th, abs=1e-12)
+    gif = tmp_path / "slew.gif"
+    k = plotting.animate_slew(m, prof, np.linspace(0, 12, 6), str(gif), fps=5)
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames == 6
+    assert k > 0

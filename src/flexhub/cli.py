@@ -342,6 +342,16 @@ def cmd_slew(args: argparse.Namespace) -> int:
         _save_plot(fig, args.plot)
     if args.csv:
         _atomic_write(args.csv, resp.to_csv())
+    if args.animate:
+        _need_matplotlib("--animate")
+        if args.kp is not None:
+            raise UsageError("--animate shows the open-loop slew: leave out --kp and --kd")
+        suffix = Path(args.animate).suffix.lower() or ".gif"
+        with tempfile.TemporaryDirectory() as tmp:
+            movie = Path(tmp) / f"slew{suffix}"
+            frames = np.linspace(0.0, t_end, 80)
+            plotting.animate_slew(model, profile, frames, str(movie))
+            _atomic_write(args.animate, data=movie.read_bytes())
     if args.json:
         print(resp.to_json())
         return 0
@@ -476,6 +486,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--size", type=_positive_int, default=None)
     sp.add_argument("--csv", metavar="FILE", default=None, help="write t, torque, outputs")
     sp.add_argument("--plot", metavar="FILE.png", default=None, help="plot the responses")
+    sp.add_argument(
+        "--animate", metavar="FILE.gif", default=None, help="animation (.gif, or .mp4 with ffmpeg)"
+    )
     sp.set_defaults(func=cmd_slew)
 
     sp = sub.add_parser("loop", help="PD feedback on the plant: closed-loop poles and margins")

@@ -418,3 +418,142 @@ def time_plot(resp: Any, axes: Any = None, **line_kw: Any) -> tuple[Any, Any, li
     ax[0, 0].set_title(resp.model)
     fig.tight_layout()
     return fig, ax, lines
+
+
+# --------------------------------------------------------------------------- the beam in time
+def _beam_geometry(
+    model: Any, profile: Any, t: np.ndarray, n_x: int = 41, exaggeration: float | None = None
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """Inertial (X, Y) of the beam at each time, shape (len(t), n_x), and the factor used.
+
+    The beam point x sits at ``(r + x) e_θ + k ȳ(x) e_θ⊥`` with θ the hub angle and ȳ the
+    deflection relative to the rotating frame, exaggerated by k (default: the largest |ȳ|
+    drawn as a tenth of L).
+    """
+    L, r = model.system.length, model.system.hub_radius
+    xs = np.linspace(0.0, L, n_x)
+    outs = ("hub", *(f"x={x:.17g}" for x in xs))
+    resp = model.forced_response(t, profile, outs)
+    th = resp["hub"]
+    y = np.array([resp[o] for o in outs[1:]]).T  # (T, n_x)
+    k = exaggeration
+    if k is None:
+        peak = float(np.max(np.abs(y)))
+        k = 0.1 * L / peak if peak > 0 else 1.0
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    X = (r + xs)[None, :] * c - k * y * s
+    Y = (r + xs)[None, :] * s + k * y * c
+    return X, Y, float(k), th
+
+
+def beam_snapshots(
+    model: Any,
+    profile: Any,
+    times: Sequence[float],
+    exaggeration: float | None = None,
+    ax: Any = None,
+    **line_kw: Any,
+) -> tuple[Any, Any, list[Any]]:
+    """Snapshots of the hub and appendage during a maneuver, deflection exaggerated.
+
+    Parameters
+    ----------
+    model
+        Any model with ``forced_response`` (exact, assumed modes, finite elements).
+    profile
+        The torque profile.
+    times
+        Snapshot times (s), sorted.
+    exaggeration
+        Factor applied to the deflection (default: the largest drawn as L/10); stated in the
+        title.
+    ax
+        Axes to draw on, or ``None``.
+    **line_kw
+        Passed to the beam lines.
+    """
+    t = np.asarray(times, dtype=float)
+    X, Y, k, th = _beam_geometry(model, profile, t, exaggeration=exaggeration)
+    fig, axes = _figure(1, 1, ax, figsize=(6.0, 6.0))
+    a = axes[0, 0]
+    r = model.system.hub_radius
+    import matplotlib.pyplot as plt
+
+    cmap = plt.get_cmap("viridis")
+    lines = []
+    for i, ti in enumerate(t):
+        col = cmap(i / max(t.size - 1, 1))
+        lines += a.plot(X[i], Y[i], color=col, lw=1.6, label=f"t = {ti:.3g} s", **line_kw)
+        if r > 0:
+            phi = np.linspace(0, 2 * np.pi, 60)
+            lines += a.plot(r * np.cos(phi), r * np.sin(phi), color="0.5", lw=0.8)
+        lines += a.plot([0, r * np.cos(th[i])], [0, r * np.sin(th[i])], color=col, lw=0.8)
+    a.set_aspect("equal")
+    a.set_xlabel("inertial X (length)")
+    a.set_ylabel("inertial Y (length)")
+    a.set_title(f"hub and appendage, deflection × {k:.3g}")
+    a.grid(True, alpha=0.3)
+    a.legend(fontsize=7, loc="best")
+    return fig, axes, lines
+
+
+def animate_slew(
+    model: Any,
+    profile: Any,
+    t: Sequence[float] | np.ndarray,
+    path: str,
+    exaggeration: float | None = None,
+    fps: int = 20,
+) -> float:
+    """Write an animation of the maneuver: GIF (Pillow), or MP4 where ffmpeg is present.
+
+    Parameters
+    ----------
+    model
+        Any model with ``forced_response``.
+    profile
+        The torque profile.
+    t
+        Frame times (s), sorted.
+    path
+        Output file, ``.gif`` or ``.mp4``.
+    exaggeration
+        Deflection factor (default: the largest drawn as L/10).
+    fps
+        Frames per second.
+
+    Returns
+    -------
+    float
+        The exaggeration factor used.
+    """
+    import matplotlib.animation as animation
+    import matplotlib.pyplot as plt
+
+    ta = np.asarray(t, dtype=float)
+    X, Y, k, _ = _beam_geometry(model, profile, ta, exaggeration=exaggeration)
+    fig, ax = plt.subplots(figsize=(5.0, 5.0))
+    reach = float(np.max(np.hypot(X, Y))) * 1.1
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    (line,) = ax.plot([], [], "k-", lw=2)
+    label = ax.set_title("")
+
+    def frame(i: int) -> Any:
+        line.set_data(X[i], Y[i])
+        label.set_text(f"t = {ta[i]:.2f} s, deflection × {k:.3g}")
+        return (line,)
+
+    anim = animation.FuncAnimation(fig, frame, frames=ta.size, blit=False)
+    if str(path).lower().endswith(".mp4"):
+        if not animation.writers.is_available("ffmpeg"):
+            plt.close(fig)
+            raise ValueError("an .mp4 animation needs ffmpeg, which is not installed: use .gif")
+        writer: Any = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    anim.save(path, writer=writer)
+    plt.close(fig)
+    return k
