@@ -110,14 +110,20 @@ def z3_plot(
     title: str = "",
     length_unit: str = "ft",
     ax: Any = None,
+    **line_kw: Any,
 ) -> tuple[Any, Any, list[Any]]:
     """Fig. 2: z₃(x) from the GSS closed form and from RK45 (and the printed form).
 
-    ``ax``: the axes to draw on (``None``: a new figure). Returns ``(figure, axes, lines)``.
+    ``ax``: the axes to draw on (``None``: a new figure); ``line_kw`` go to the closed-form
+    line. Returns ``(figure, axes, lines)``.
     """
     fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
     ax = axes[0, 0]
-    lines = ax.plot(check.x, check.closed_form.real, "k-", lw=2, label="GSS closed form")
+    lines = ax.plot(
+        check.x,
+        check.closed_form.real,
+        **{"color": "k", "lw": 2, "label": "GSS closed form", **line_kw},
+    )
     lines += ax.plot(
         check.x[::8],
         check.integrated.real[::8],
@@ -148,6 +154,7 @@ def error_plot(
     labels: dict[str, str],
     length_unit: str = "ft",
     ax: Any = None,
+    **line_kw: Any,
 ) -> tuple[Any, Any, list[Any]]:
     """Fig. 3: |closed form − RK45| of z₃ along the beam, log scale (``ax`` as z3_plot)."""
     fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
@@ -155,7 +162,7 @@ def error_plot(
     lines = []
     for key, chk in checks.items():
         ok = chk.error > 0  # the root, where both are exactly 0 by construction
-        lines += ax.semilogy(chk.x[ok], chk.error[ok], label=labels.get(key, key))
+        lines += ax.semilogy(chk.x[ok], chk.error[ok], **{"label": labels.get(key, key), **line_kw})
     ax.set_xlabel(f"x ({length_unit})")
     ax.set_ylabel(f"|z₃ closed form − z₃ RK45| ({length_unit})")
     ax.set_title("Error of z₃ along the appendage")
@@ -166,13 +173,24 @@ def error_plot(
 
 
 def fundamental_plot(
-    data: dict[str, np.ndarray], omega: float, length_unit: str = "ft", ax: Any = None
+    data: dict[str, np.ndarray],
+    omega: float,
+    length_unit: str = "ft",
+    ax: Any = None,
+    **line_kw: Any,
 ) -> tuple[Any, Any, list[Any]]:
-    """The fundamental function f(x) on s = jω: expm, corrected form, printed form."""
+    """The fundamental function f(x) on s = jω: expm, corrected form, printed form.
+
+    ``line_kw`` go to the reference (expm) line.
+    """
     fig, axes = _figure(1, 1, ax, figsize=(6.4, 4.2))
     ax = axes[0, 0]
     x = data["x"]
-    lines = ax.plot(x, data["expm"], "k-", lw=2.5, label="expm(Qx)[0,0] (reference)")
+    lines = ax.plot(
+        x,
+        data["expm"],
+        **{"color": "k", "lw": 2.5, "label": "expm(Qx)[0,0] (reference)", **line_kw},
+    )
     lines += ax.plot(
         x, data["corrected"], "--", color="tab:green", label="(cos σx + cosh σx)/2 (corrected)"
     )
@@ -187,7 +205,10 @@ def fundamental_plot(
 
 
 def convergence_plot(
-    results: Sequence[ConvergenceResult], size_labels: Sequence[str] = (), axes: Any = None
+    results: Sequence[ConvergenceResult],
+    size_labels: Sequence[str] = (),
+    axes: Any = None,
+    **line_kw: Any,
 ) -> tuple[Any, Any, list[Any]]:
     """Relative frequency error of each mode against model size, log–log, one panel a method."""
     fig, axes = _figure(1, len(results), axes, figsize=(6.0 * len(results), 4.4))
@@ -197,7 +218,8 @@ def convergence_plot(
         for k in range(res.exact.size):
             e = res.errors[:, k]
             ok = np.isfinite(e) & (e > 0)
-            lines += ax.loglog(res.sizes[ok], e[ok], "o-", ms=3, label=f"mode {k + 1}")
+            st = {"marker": "o", "ms": 3, "label": f"mode {k + 1}", **line_kw}
+            lines += ax.loglog(res.sizes[ok], e[ok], **st)
         ax.set_xticks(res.sizes, [str(n) for n in res.sizes])
         ax.minorticks_off()
         ax.set_xlabel(size_labels[j] if j < len(size_labels) else "model size")
