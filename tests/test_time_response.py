@@ -286,3 +286,13 @@ def test_structural_energy_matches_the_finite_element_matrices(slew):
     np.testing.assert_allclose(r["energy"], want, rtol=1e-9, atol=1e-15)
     # undamped: after the slew the energy stays at the residual energy
     assert r["energy"][-1] == pytest.approx(r.residual_energy, rel=1e-12)
+
+
+def test_rotation_recurrence_matches_the_exponential():
+    from flexhub.lti.time_response import exp_grid
+
+    lam = -0.01 * np.geomspace(1, 1e4, 50) + 1j * np.geomspace(1, 1e4, 50)
+    sig = np.linspace(0.0, 1.0, 1024)  # uniform to rounding: the recurrence is used
+    np.testing.assert_allclose(exp_grid(lam, sig), np.exp(np.outer(lam, sig)), atol=2e-12)
+    uneven = np.sort(np.random.default_rng(0).uniform(0, 1, 100))  # not uniform: plain exp
+    np.testing.assert_array_equal(exp_grid(lam, uneven), np.exp(np.outer(lam, uneven)))

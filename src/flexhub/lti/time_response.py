@@ -170,17 +170,18 @@ def _forced(lam: CArray, piece: Piece | None, sigma: FArray, e1: CArray) -> CArr
         kmax = len(coef) - 1
         beta = lam[:, None] - alpha
         ea = np.exp(alpha * s)
-        z = beta * s
-        small = np.abs(z) <= 1.0
-        K = [np.empty(e1.shape, dtype=complex) for _ in range(kmax + 1)]
+        # |βσ| ≤ 1 ⇔ σ ≤ 1/|β|: a threshold per mode, not a complex modulus per entry
+        small = s <= 1.0 / np.maximum(np.abs(beta), 1e-300)
         with np.errstate(divide="ignore", invalid="ignore"):
-            kj = (e1 - ea) / beta
-            K[0] = kj
-            for j in range(1, kmax + 1):
-                kj = (s**j * e1 - j * kj) / beta
-                K[j] = kj
+            inv_beta = 1.0 / beta
+            kj = (e1 - ea) * inv_beta
+        K = [kj]
+        for j in range(1, kmax + 1):
+            kj = (s**j * e1 - j * kj) * inv_beta
+            K.append(kj)
         if small.any():
-            zs = z[small]
+            small = np.broadcast_to(small, e1.shape)
+            zs = (beta * s)[small]
             ss = np.broadcast_to(s, e1.shape)[small]
             es = np.broadcast_to(ea, e1.shape)[small]
             for j in range(kmax + 1):
@@ -241,14 +242,16 @@ def _moments(jmax: int, beta: CArray, sigma: FArray) -> list[CArray]:
 def exp_grid(lam: CArray, sig: FArray) -> CArray:
     """``e^{λσ}`` for every λ (rows) and σ (columns).
 
-    On a uniform grid (spacing equal to 1e-12 relative) by a rotation recurrence:
+    On a uniform grid (spacings equal to the rounding of σ) by a rotation recurrence:
     ``e^{λ(σ₀ + jΔ)} = e^{λσ₀} (e^{λΔ})^j`` as a cumulative product, one complex multiply an
     entry instead of an exponential; the relative error grows like j·eps, under 1e-13 over a
     block of 1024, and each block starts again from an exact exponential.
     """
     if sig.size > 8:
         d = np.diff(sig)
-        if d[0] > 0 and np.all(np.abs(d - d[0]) <= 1e-12 * d[0]):
+        # uniform to the rounding of the times themselves (a linspace grid): the recurrence then
+        # differs from e^{λσ} only as σ's own rounding does
+        if d[0] > 0 and np.all(np.abs(d - d[0]) <= 64 * np.finfo(float).eps * abs(sig[-1])):
             out = np.empty((lam.size, sig.size), dtype=complex)
             out[:, 0] = np.exp(lam * sig[0])
             out[:, 1:] = np.exp(lam * d[0])[:, None]
@@ -328,22 +331,26 @@ def modal_response(
     qa, qda = np.zeros(n + 1), np.zeros(n + 1)
     end_state = np.full((2, n + 1), np.nan)
     elapsed = 0.0
+    p = cq.shape[0]
+    cqf, cvf = cq[:, 1:], cv[:, 1:]
     for pieces, blk, sig in _blocks(profile, t):
         e1 = exp_grid(lam, sig)
         J = _forced_sum(lam, pieces, sig, e1)
-        qf = (
-            -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
-            + e1.imag * qda[1:, None]
-            + b[:, None] * J.imag
-        ) * inv_wd
-        qdf = (
-            -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
-            + np.imag(lam[:, None] * e1) * qda[1:, None]
-            + b[:, None] * np.imag(lam[:, None] * J)
-        ) * inv_wd
         r2, r1 = _rigid(pieces, sig)
         q0 = qa[0] + qda[0] * sig + b0 * r2
         qd0 = qda[0] + b0 * r1
+        if blk is None or energy:
+            # the modal coordinates themselves: at a segment's end, or for the energy
+            qf = (
+                -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
+                + e1.imag * qda[1:, None]
+                + b[:, None] * J.imag
+            ) * inv_wd
+            qdf = (
+                -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
+                + np.imag(lam[:, None] * e1) * qda[1:, None]
+                + b[:, None] * np.imag(lam[:, None] * J)
+            ) * inv_wd
         if blk is None:  # the state at the end of the segment, for the next one
             qa = np.concatenate([q0, qf[:, 0]])
             qda = np.concatenate([qd0, qdf[:, 0]])
@@ -351,10 +358,14 @@ def modal_response(
             if math.isclose(elapsed, profile.end):
                 end_state = np.vstack([qa, qda])
             continue
-        p = cq.shape[0]
-        y[:p, blk] = (
-            np.outer(cq[:, 0], q0) + cq[:, 1:] @ qf + np.outer(cv[:, 0], qd0) + cv[:, 1:] @ qdf
-        )
+        # outputs are linear in q and q̇: contract over the modes first,
+        # y = Im(W_e e^{λσ} + W_J J) with per-mode complex weights (no (modes × times) q)
+        a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
+        a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
+        w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
+        w_j = (cqf + cvf * lam[None, :]) * (b * inv_wd[:, 0])[None, :]
+        flex = np.imag(w_e @ e1 + w_j @ J)
+        y[:p, blk] = flex + np.outer(cq[:, 0], q0) + np.outer(cv[:, 0], qd0)
         if energy:
             kinetic = np.sum(qdf**2, axis=0)
             strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
