@@ -16,6 +16,12 @@ def _prec(kl: mp.mpc) -> int:
     return int(50 + 2 * (abs(mp.re(kl)) + abs(mp.im(kl))) / mp.log(10)) + 10
 
 
+def krylov_mp(z):
+    """The raw Krylov functions S, T, U, V = (cosh z ± cos z)/2, (sinh z ± sin z)/2."""
+    ch, sh, c, s = mp.cosh(z), mp.sinh(z), mp.cos(z), mp.sin(z)
+    return (ch + c) / 2, (sh + s) / 2, (ch - c) / 2, (sh - s) / 2
+
+
 def solve_bvp_mp(system: HubBeam, s: complex, digits: int = 50) -> dict:
     """Coefficients (A, B, C, D) of w = A S + B T + C U + D V, and θ, for u = 1."""
     with mp.workdps(60):
@@ -34,10 +40,7 @@ def solve_bvp_mp(system: HubBeam, s: complex, digits: int = 50) -> dict:
         s = mp.mpc(s)
         k = mp.root(-rho * s**2 / EI, 4)
         z = k * L
-        S = (mp.cosh(z) + mp.cos(z)) / 2
-        T = (mp.sinh(z) + mp.sin(z)) / 2
-        U = (mp.cosh(z) - mp.cos(z)) / 2
-        V = (mp.sinh(z) - mp.sin(z)) / 2
+        S, T, U, V = krylov_mp(z)
         # w, w', w'', w''' at L as rows over (A, B, C, D)
         w = [S, T, U, V]
         w1 = [k * V, k * S, k * T, k * U]
@@ -73,10 +76,7 @@ def reference(system: HubBeam, s: complex, xs: list[float] = ()) -> dict:
         out: dict = {"theta": complex(th), "deflection": [], "slope": [], "moment": []}
         for x in xs:
             z = k * mp.mpf(x)
-            S = (mp.cosh(z) + mp.cos(z)) / 2
-            T = (mp.sinh(z) + mp.sin(z)) / 2
-            U = (mp.cosh(z) - mp.cos(z)) / 2
-            V = (mp.sinh(z) - mp.sin(z)) / 2
+            S, T, U, V = krylov_mp(z)
             w = A * S + B * T + C * U + D * V
             w1 = k * (A * V + B * S + C * T + D * U)
             w2 = k**2 * (A * U + B * V + C * S + D * T)
@@ -194,10 +194,7 @@ def closed_loop_det_mp(
 
         def phis(x):
             z = k * mp.mpf(x)
-            S = (mp.cosh(z) + mp.cos(z)) / 2
-            T = (mp.sinh(z) + mp.sin(z)) / 2
-            U = (mp.cosh(z) - mp.cos(z)) / 2
-            V = (mp.sinh(z) - mp.sin(z)) / 2
+            S, T, U, V = krylov_mp(z)
             p0, p1, p2, p3 = S, T / k, U / k**2, V / k**3
             # rows over (A, B, C, D): w, w', w'', w'''
             return (
@@ -294,10 +291,7 @@ def residue_mp(system: HubBeam, omega: float, x: float | None = None) -> float:
             k = sol["k"]
             A, B, C, D = sol["coef"]
             z = k * mp.mpf(x)
-            S = (mp.cosh(z) + mp.cos(z)) / 2
-            T = (mp.sinh(z) + mp.sin(z)) / 2
-            U = (mp.cosh(z) - mp.cos(z)) / 2
-            V = (mp.sinh(z) - mp.sin(z)) / 2
+            S, T, U, V = krylov_mp(z)
             w = A * S + B * T + C * U + D * V
             ratio = (w - (mp.mpf(system.hub_radius) + mp.mpf(x)) * sol["theta"]) / sol["theta"]
             r = r * ratio

@@ -38,7 +38,6 @@ if TYPE_CHECKING:
 Hub = Literal["free", "clamped"]
 FieldKind = Literal["deflection", "slope", "bending_moment", "shear_force"]
 OutputKind = Literal["hub_angle", "deflection", "slope", "bending_moment", "shear_force"]
-FIELD_KINDS: tuple[FieldKind, ...] = ("deflection", "slope", "bending_moment", "shear_force")
 
 # kind -> (spec prefix, symbol, name, units per unit torque; rate name, rate units)
 _KINDS: dict[str, tuple[str, str, str, str, str, str]] = {
@@ -169,10 +168,6 @@ class Output:
         """Units of the transfer function, per unit hub torque."""
         unit = _KINDS[self.kind][5 if self.rate else 3]
         return f"{unit} per unit torque"
-
-    def of(self, model: Model, s: ArrayLike) -> NDArray[np.complex128]:
-        """This output's transfer function on ``model`` at complex ``s``."""
-        return model.transfer(s, self)
 
 
 def check_x(system: HubBeam, x: ArrayLike) -> NDArray[np.float64]:

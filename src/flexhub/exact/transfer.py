@@ -33,7 +33,6 @@ The functions have real coefficients, so G(conj s) = conj G(s) holds exactly.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from typing import Any
 
 import numpy as np
@@ -42,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..lti.modal import ModalModel, inverse_square, output_names, power_law_tail
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
-from ..lti.time_response import TimeResponse, check_times
+from ..lti.time_response import TimeResponse, check_times, until_bounded
 from ..model import (
     FieldKind,
     Hub,
@@ -428,8 +427,9 @@ class ExactModel(Model):
         items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
         names, outs = output_names(self.system, [o for o in items if o != "energy"] or ["hub"])
         tv = torque.total_variation()
-        n = min(32, check_count(max_modes, "max_modes"))
-        while True:
+        limit = check_count(max_modes, "max_modes")
+
+        def run(n: int) -> tuple[TimeResponse, dict[str, float], dict[str, float]]:
             mm = self.modal_model(n, static_correction=True)
             resp = mm.forced_response(ta, torque, outputs)
             bounds = {nm: 0.0 for nm in resp.outputs}  # energy: of the modes summed
@@ -438,18 +438,9 @@ class ExactModel(Model):
                 terms = np.abs(row[1:] * mm.theta) / (mm.omega if o.rate else mm.omega**2)
                 bounds[nm] = power_law_tail(terms) * tv
             peaks = {nm: max(float(np.max(np.abs(resp[nm]))), 1e-300) for nm in resp.outputs}
-            ok = all(bounds[nm] <= tol * peaks[nm] for nm in names)
-            if ok or n >= max_modes:
-                break
-            n = min(2 * n, int(max_modes))
-        if not ok:
-            worst = max(bounds[nm] / peaks[nm] for nm in names)
-            warnings.warn(
-                f"forced_response: with {n} modes the left-out modes may add {worst:.1e} of "
-                f"the peak (tol {tol:.0e}); raise max_modes",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+            return resp, bounds, peaks
+
+        resp, _, bounds = until_bounded(run, 32, limit, tol, "modes")
         return dataclasses.replace(resp, bound=bounds, model=self.name)
 
     def state_space(

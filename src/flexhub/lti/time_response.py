@@ -22,6 +22,8 @@ import io
 import itertools
 import json
 import math
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -400,3 +402,33 @@ def pole_residue_response(
             continue
         y[:, blk] = np.real(cw @ zz)
     return y + direct[:, None] * profile(t)[None, :]
+
+
+def until_bounded(
+    run: Callable[[int], tuple[Any, dict[str, float], dict[str, float]]],
+    start: int,
+    limit: int,
+    tol: float,
+    what: str,
+) -> tuple[Any, int, dict[str, float]]:
+    """Double a count of modes or poles until what is left out is bounded by ``tol``.
+
+    ``run(n)`` returns ``(result, bounds, peaks)`` per output name; the count doubles from
+    ``start`` until every ``bounds[k] ≤ tol · peaks[k]`` or it reaches ``limit``, where a
+    ``RuntimeWarning`` gives the bound reached. Returns ``(result, n, bounds)``.
+    """
+    n = min(start, limit)
+    while True:
+        result, bounds, peaks = run(n)
+        worst = max((bounds[k] / peaks[k] for k in bounds), default=0.0)
+        if worst <= tol or n >= limit:
+            break
+        n = min(2 * n, limit)
+    if worst > tol:
+        warnings.warn(
+            f"forced_response: with {n} {what} the left-out {what} may add {worst:.1e} of the "
+            f"peak (tol {tol:.0e}); raise the limit",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return result, n, bounds
