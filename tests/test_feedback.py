@@ -378,3 +378,24 @@ def test_spillover_of_a_reduced_lqg_on_the_exact_plant():
 def test_bad_input_is_a_value_error(make, phrase):
     with pytest.raises(ValueError, match=phrase):
         make()
+
+
+def test_fast_real_pole_of_a_light_hub_under_strong_rate_feedback():
+    # found by hypothesis: a light hub under large kd has a fast real pole (≈ −kd/I_eff) where
+    # F grows like e^{c√|s|} along the negative real axis and the secant stalls; the sign
+    # of the real F brackets it instead. Reference: the mpmath determinant.
+    system = HubBeam(
+        hub_inertia=0.03125,
+        hub_radius=1.5,
+        length=4.0,
+        linear_density=1.0,
+        youngs_modulus=1e6,
+        area_moment=9.098367250225337e-06,
+    )
+    loop = ExactModel(system).closed_loop(PD(1.0, 298.0))
+    st = loop.stability()
+    assert st.stable and st.rhp_poles == 0
+    fast = st.poles[(st.poles.imag == 0) & (st.poles.real < -100)]
+    assert fast.size == 1
+    ref = closed_loop_pole_mp(system, complex(fast[0]), [1], [[1.0], [298.0]], PD_CHANNELS)
+    assert abs(fast[0] - ref) <= 1e-10 * abs(ref)

@@ -55,11 +55,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..exact.modes import refine_brackets
 from ..exact.transfer import ExactModel
 from ..lti.frequency_response import FrequencyResponse
 from ..lti.modal import output_names, power_law_tail
 from ..lti.profiles import Profile, Step
-from ..lti.time_response import TimeResponse, check_times, pole_residue_response
+from ..lti.time_response import TimeResponse, check_times, pole_residue_response, until_bounded
 from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
@@ -593,7 +594,12 @@ class ExactClosedLoop(ClosedLoop):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             roots, ok = refine(self.log_characteristic, g, cap)
-        roots = roots[ok & np.isfinite(roots)]
+        # a real candidate the secant could not settle (F grows like e^{c√|s|} along the
+        # negative real axis, so steps far from the root are tiny): F is real there, so its
+        # sign brackets the root; scan around the guess and bisect
+        stalled = ~ok & (np.abs(g.imag) <= 1e-6 * np.abs(g)) & (g.real < 0)
+        real_roots = self._real_axis_roots(g[stalled].real)
+        roots = np.concatenate([roots[ok & np.isfinite(roots)], real_roots.astype(complex)])
         roots = np.where(roots.imag < 0, roots.conj(), roots)
         # a zero on the real axis: snap, and polish along the axis (F is real there)
         near = np.abs(roots.imag) <= 1e-9 * np.abs(roots)
@@ -605,6 +611,22 @@ class ExactClosedLoop(ClosedLoop):
                 )
             roots[near] = np.where(okr, rr.real, roots[near].real)
         return _unique(roots)
+
+    def _real_axis_roots(self, guesses: FArray) -> FArray:
+        """Real zeros of F near each (negative) guess, by a sign scan and bisection."""
+        found: list[FArray] = []
+        for g0 in guesses:
+            x = g0 * np.linspace(0.5, 1.5, 401)
+            sign = np.cos(self.log_characteristic(x.astype(complex)).imag)  # F real: ±|.|
+            i = np.flatnonzero(np.sign(sign[:-1]) * np.sign(sign[1:]) < 0)
+            if i.size:
+                lo, up = np.minimum(x[i], x[i + 1]), np.maximum(x[i], x[i + 1])
+
+                def f(z: FArray) -> FArray:
+                    return np.sign(np.cos(self.log_characteristic(z.astype(complex)).imag))
+
+                found.append(refine_brackets(f, lo, up))
+        return np.concatenate(found) if found else np.zeros(0)
 
     @property
     def _scale(self) -> float:
@@ -792,8 +814,8 @@ class ExactClosedLoop(ClosedLoop):
         if self._origin_order():
             raise ValueError("the closed loop has a pole at s = 0: its response is unbounded")
         tv = profile.total_variation()
-        n = 24
-        while True:
+
+        def run(n: int) -> tuple[FArray, dict[str, float], dict[str, float]]:
             poles = self.poles(n)
             w = np.where(poles.imag > 0, 2.0, 1.0)
             res = self._residues(poles, outs, source)
@@ -804,18 +826,9 @@ class ExactClosedLoop(ClosedLoop):
                 nm: power_law_tail(np.abs(w * res[j] / poles)) * tv for j, nm in enumerate(names)
             }
             peaks = {nm: max(float(np.max(np.abs(y[j]))), 1e-300) for j, nm in enumerate(names)}
-            ok = all(bounds[nm] <= tol * peaks[nm] for nm in names)
-            if ok or n >= max_poles:
-                break
-            n = min(2 * n, max_poles)
-        if not ok:
-            worst = max(bounds[nm] / peaks[nm] for nm in names)
-            warnings.warn(
-                f"forced_response: the omitted poles may add {worst:.1e} of the peak (tol "
-                f"{tol:.0e}) with {n} poles",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+            return y, bounds, peaks
+
+        y, n, bounds = until_bounded(run, 24, max_poles, tol, "poles")
         return self._response(ta, names, outs, y, profile, n, bounds)
 
     def _residues(self, poles: CArray, outs: tuple[Output, ...], source: str) -> CArray:
