@@ -23,7 +23,7 @@ from flexhub import (
     HubBeam,
     root_locus,
 )
-from flexhub.feedback import roots
+from flexhub.lti import roots
 from reference import SYSTEMS, closed_loop_det_mp, closed_loop_pole_mp
 
 SLOW, FAST = (13.048, 18.27), (500.0, 100.0)

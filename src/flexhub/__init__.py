@@ -25,7 +25,6 @@ from .feedback.closed_loop import ClosedLoop, ExactClosedLoop, MatrixClosedLoop,
 from .feedback.controllers import PD, PID, Controller
 from .feedback.locus import RootLocus, root_locus
 from .feedback.margins import Margins
-from .feedback.roots import CertificationError
 from .lti.frequency_response import FrequencyResponse
 from .lti.modal import ModalModel
 from .lti.profiles import (
@@ -40,6 +39,7 @@ from .lti.profiles import (
     VersineAngle,
     rest_to_rest,
 )
+from .lti.roots import CertificationError
 from .lti.statespace import StateSpaceModel
 from .lti.time_response import TimeResponse
 from .model import Model, ModeShapes, Output

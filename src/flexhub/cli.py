@@ -28,8 +28,8 @@ from .approx.assumed_modes import IllConditionedWarning
 from .exact.transfer import ExactModel
 from .feedback.closed_loop import ExactClosedLoop
 from .feedback.controllers import PD
-from .feedback.roots import CertificationError
 from .lti.profiles import VersineAngle, rest_to_rest
+from .lti.roots import CertificationError
 from .model import Model, Output
 from .report.paper import compute
 from .report.write import write_report

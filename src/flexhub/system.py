@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -29,8 +30,14 @@ _FIELDS: dict[str, tuple[str, bool]] = {
     "area_moment": ("cross-section area moment I", True),
     "tip_mass": ("tip mass m", False),
     "tip_inertia": ("tip rotary inertia I_tip", False),
+    "kelvin_voigt": ("Kelvin-Voigt (strain-rate) damping time tau of the beam, s", False),
+    "beam_viscous": ("viscous damping of the beam relative to the hub, per unit length", False),
+    "hub_viscous": ("viscous friction at the hub bearing, torque per unit hub rate", False),
 }
-_OPTIONAL = {"tip_mass", "tip_inertia"}
+_OPTIONAL = {"tip_mass", "tip_inertia", "kelvin_voigt", "beam_viscous", "hub_viscous", "appendages"}
+_DAMPING = ("kelvin_voigt", "beam_viscous", "hub_viscous")
+#: Most appendages allowed (a bound on the size of the assembled approximate models).
+MAX_APPENDAGES = 64
 _LABELS = {"name", "units"}
 
 
@@ -44,6 +51,19 @@ def _check_number(field: str, value: Any, positive: bool) -> float:
     if (positive and v <= 0.0) or (not positive and v < 0.0):
         raise ValueError(f"{field} = {value!r} is out of range: it must be {allowed}")
     return v
+
+
+def _check_appendages(value: Any) -> int:
+    allowed = f"an integer in [1, {MAX_APPENDAGES}]"
+    try:
+        n = operator.index(value)  # int, numpy integer; not float, not str
+    except TypeError:
+        n = None
+    if isinstance(value, bool) or n is None:
+        raise ValueError(f"appendages must be {allowed}, got {type(value).__name__} {value!r}")
+    if not 1 <= n <= MAX_APPENDAGES:
+        raise ValueError(f"appendages = {value!r} is out of range: it must be {allowed}")
+    return n
 
 
 @dataclass(frozen=True)
@@ -68,6 +88,18 @@ class HubBeam:
         Concentrated tip mass ``m`` (mass).
     tip_inertia
         Rotary inertia ``I_tip`` of the tip body about its centre (mass·length²).
+    kelvin_voigt
+        Kelvin–Voigt (strain-rate) damping time ``τ`` of the beam (s): the bending moment is
+        ``EI(1 + τ ∂/∂t) w''``, so ``EI`` becomes ``EI(1 + τs)``. Mode k then has the poles
+        ``s² + τω_k² s + ω_k² = 0`` (damping ratio ``τω_k/2``).
+    beam_viscous
+        Viscous damping ``c`` of the beam's motion relative to the rotating hub, force per unit
+        length per unit velocity: the load ``−c ∂ȳ/∂t`` per unit length.
+    hub_viscous
+        Viscous friction ``c_h`` at the hub bearing, torque per unit hub rate.
+    appendages
+        Number of identical appendages (each with its tip body) spaced symmetrically around
+        the hub, an integer in [1, 64].
     name, units
         Free-text labels, used only for display.
 
@@ -89,12 +121,17 @@ class HubBeam:
     area_moment: float
     tip_mass: float = 0.0
     tip_inertia: float = 0.0
+    kelvin_voigt: float = 0.0
+    beam_viscous: float = 0.0
+    hub_viscous: float = 0.0
+    appendages: int = 1
     name: str = dataclasses.field(default="custom", compare=False)
     units: str = dataclasses.field(default="consistent units", compare=False)
 
     def __post_init__(self) -> None:
         for field, (_, positive) in _FIELDS.items():
             object.__setattr__(self, field, _check_number(field, getattr(self, field), positive))
+        object.__setattr__(self, "appendages", _check_appendages(self.appendages))
         for label in ("name", "units"):
             if not isinstance(getattr(self, label), str):
                 raise ValueError(f"{label} must be a string, got {getattr(self, label)!r}")
@@ -125,7 +162,7 @@ class HubBeam:
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"system must be a mapping of field names, got {type(data).__name__}")
-        allowed = set(_FIELDS) | _LABELS
+        allowed = set(_FIELDS) | _LABELS | {"appendages"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ValueError(
@@ -171,21 +208,48 @@ class HubBeam:
 
     @property
     def beam_mass(self) -> float:
-        """Beam mass ``ρL``."""
+        """Mass ``ρL`` of one appendage's beam."""
         return self.linear_density * self.length
 
     @property
     def beam_inertia(self) -> float:
-        """Beam moment of inertia about the hub axis, ``ρ((r+L)³ − r³)/3``."""
+        """One beam's moment of inertia about the hub axis, ``ρ((r+L)³ − r³)/3``."""
         r, L = self.hub_radius, self.length
         return self.linear_density * ((r + L) ** 3 - r**3) / 3.0
 
     @property
-    def total_inertia(self) -> float:
-        """Rigid-body inertia ``J`` of Eq. 8: hub + beam + tip mass + tip inertia about the axis."""
+    def appendage_inertia(self) -> float:
+        """One appendage (beam, tip mass and tip inertia) about the hub axis, rigid."""
         r, L = self.hub_radius, self.length
-        tip = self.tip_mass * (r + L) ** 2 + self.tip_inertia
-        return self.hub_inertia + tip + self.beam_inertia
+        return self.tip_mass * (r + L) ** 2 + self.tip_inertia + self.beam_inertia
+
+    @property
+    def total_inertia(self) -> float:
+        """Rigid-body inertia ``J`` of Eq. 8: hub + every appendage (beam and tip body)."""
+        return self.hub_inertia + self.appendages * self.appendage_inertia
+
+    @property
+    def is_damped(self) -> bool:
+        """Whether any damping field is nonzero."""
+        return any(getattr(self, f) > 0 for f in _DAMPING)
+
+    def undamped(self) -> HubBeam:
+        """This system with every damping field set to zero."""
+        return self.replace(**dict.fromkeys(_DAMPING, 0.0))
+
+    def one_appendage(self) -> HubBeam:
+        """One appendage on its share of the hub: ``I_hub/n`` and ``c_h/n``, ``appendages = 1``.
+
+        A hub torque u moves the n identical appendages alike; each then sees this system
+        driven by ``u/n``, so every transfer function from the hub torque is this system's
+        divided by n. The motions in which the root moments cancel leave the hub still.
+        """
+        n = self.appendages
+        if n == 1:
+            return self
+        return self.replace(
+            hub_inertia=self.hub_inertia / n, hub_viscous=self.hub_viscous / n, appendages=1
+        )
 
     @property
     def frequency_scale(self) -> float:

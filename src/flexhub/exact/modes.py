@@ -22,13 +22,13 @@ any mode number: the scaled forms neither overflow nor cancel.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..lti.modal import ModalModel
+from ..lti.roots import refine_brackets
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
 from . import bvp
@@ -89,41 +89,6 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     if lo.size < n or not np.array_equal(clo[:n], np.arange(n)):
         raise RuntimeError("mode counting is inconsistent")  # pragma: no cover
     return refine_brackets(lambda lam: _char(dims, lam, hub), lo, up)
-
-
-def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
-    """The sign change of f in each bracket [lo, up], to the last bit.
-
-    Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step
-    that leaves the bracket, or fails to halve it, becomes a bisection, so the bracket always
-    shrinks at least as fast as plain bisection does every other step.
-    """
-    flo, fup = f(lo), f(up)
-    side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
-    width = up - lo
-    for it in range(200):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            c = (lo * fup - up * flo) / (fup - flo)
-        # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
-        # that the last steps close the bracket instead of stalling at one end
-        tiny = 2.0 * np.spacing(up)
-        c = np.clip(np.where(np.isfinite(c), c, 0.5 * (lo + up)), lo + tiny, up - tiny)
-        bad = (up - lo <= 2.0 * tiny) | (it % 3 == 2) & (up - lo > 0.5 * width)
-        c = np.where(bad, 0.5 * (lo + up), c)
-        if it % 3 == 2:
-            width = up - lo
-        fc = f(c)
-        hit = fc == 0
-        left = (np.sign(fc) == np.sign(flo)) & ~hit  # root in (c, up]
-        # Illinois: halve the stale end's value when the same end moves twice running
-        fup = np.where(left & (side == -1), 0.5 * fup, fup)
-        flo = np.where(~left & ~hit & (side == 1), 0.5 * flo, flo)
-        lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
-        up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
-        side = np.where(left, -1, 1).astype(np.int8)
-        if np.all(up - lo <= 2.0 * np.spacing(up)):
-            break
-    return 0.5 * (lo + up)
 
 
 @dataclass(frozen=True)

@@ -29,11 +29,11 @@ symmetric eigenproblem). :meth:`ExactClosedLoop.poles` therefore
    controller poles, and — if the count disagrees — from the eigenvalues of a reduced
    closed loop on more exact modes;
 2. counts the zeros of F inside the circle |s| = R by the argument principle with step
-   control (:func:`~flexhub.feedback.roots.count_zeros`), R in a gap between the moduli of
+   control (:func:`~flexhub.lti.roots.count_zeros`), R in a gap between the moduli of
    the n-th and the next candidate;
 3. accepts only if the count equals the candidates inside (a complex pair counts twice, a
    real zero once, zeros at the origin with their multiplicity). Otherwise it raises
-   :class:`~flexhub.feedback.roots.CertificationError`.
+   :class:`~flexhub.lti.roots.CertificationError`.
 
 So ``poles(n)`` is every closed-loop pole with |s| < R — none missed, none doubled.
 
@@ -46,7 +46,6 @@ come from its eigen-decomposition.
 
 from __future__ import annotations
 
-import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -55,16 +54,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..exact.modes import refine_brackets
 from ..exact.transfer import ExactModel
 from ..lti.frequency_response import FrequencyResponse
 from ..lti.modal import output_names, power_law_tail
 from ..lti.profiles import Profile, Step
+from ..lti.roots import (
+    CertificationError,
+    Count,
+    certify_disk,
+    circle,
+    continuous_phase,
+    count_zeros,
+    polish,
+)
 from ..lti.time_response import TimeResponse, check_times, pole_residue_response, until_bounded
 from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
-from .roots import CertificationError, Count, circle, continuous_phase, count_zeros, refine
 
 CArray = NDArray[np.complex128]
 FArray = NDArray[np.float64]
@@ -580,53 +586,7 @@ class ExactClosedLoop(ClosedLoop):
         return MatrixClosedLoop(mm, self.controller, self.sensors, self.channels)._eigenvalues
 
     def _polish(self, guesses: CArray) -> CArray:
-        g = np.asarray(guesses, dtype=complex)
-        g = np.where(g.imag < 0, g.conj(), g)
-        g = g[np.abs(g) > 0]
-        if g.size == 0:
-            return g
-        scale = self._scale
-        g = np.where(np.abs(g) < 1e-9 * scale, 1e-9 * scale * (1 + 1j), g)
-        srt = np.sort(np.abs(g))
-        gap = np.diff(srt)
-        spacing = np.min(gap[gap > 0]) if np.any(gap > 0) else scale
-        cap = np.maximum(0.3 * np.abs(g), 0.5 * spacing)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            roots, ok = refine(self.log_characteristic, g, cap)
-        # a real candidate the secant could not settle (F grows like e^{c√|s|} along the
-        # negative real axis, so steps far from the root are tiny): F is real there, so its
-        # sign brackets the root; scan around the guess and bisect
-        stalled = ~ok & (np.abs(g.imag) <= 1e-6 * np.abs(g)) & (g.real < 0)
-        real_roots = self._real_axis_roots(g[stalled].real)
-        roots = np.concatenate([roots[ok & np.isfinite(roots)], real_roots.astype(complex)])
-        roots = np.where(roots.imag < 0, roots.conj(), roots)
-        # a zero on the real axis: snap, and polish along the axis (F is real there)
-        near = np.abs(roots.imag) <= 1e-9 * np.abs(roots)
-        if near.any():
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                rr, okr = refine(
-                    self.log_characteristic, roots[near].real.astype(complex), cap[: near.sum()]
-                )
-            roots[near] = np.where(okr, rr.real, roots[near].real)
-        return _unique(roots)
-
-    def _real_axis_roots(self, guesses: FArray) -> FArray:
-        """Real zeros of F near each (negative) guess, by a sign scan and bisection."""
-        found: list[FArray] = []
-        for g0 in guesses:
-            x = g0 * np.linspace(0.5, 1.5, 401)
-            sign = np.cos(self.log_characteristic(x.astype(complex)).imag)  # F real: ±|.|
-            i = np.flatnonzero(np.sign(sign[:-1]) * np.sign(sign[1:]) < 0)
-            if i.size:
-                lo, up = np.minimum(x[i], x[i + 1]), np.maximum(x[i], x[i + 1])
-
-                def f(z: FArray) -> FArray:
-                    return np.sign(np.cos(self.log_characteristic(z.astype(complex)).imag))
-
-                found.append(refine_brackets(f, lo, up))
-        return np.concatenate(found) if found else np.zeros(0)
+        return polish(self.log_characteristic, guesses, self._scale)
 
     @property
     def _scale(self) -> float:
@@ -708,30 +668,7 @@ class ExactClosedLoop(ClosedLoop):
         )
 
     def _check(self, roots: CArray, n: int, m0: int) -> tuple[CArray, tuple[float, Count]]:
-        roots = roots[np.argsort(np.abs(roots), kind="stable")]
-        have = m0 + roots.size
-        if have <= n:
-            raise CertificationError(f"only {have} candidate poles for n = {n}")
-        allp = np.concatenate([np.zeros(m0, complex), roots])
-        mods = np.abs(allp)
-        # the radius: the widest gap in modulus among the candidates just past the n-th
-        lo = max(n - 1, m0)
-        best, radius = -1.0, 0.0
-        for j in range(lo, min(lo + 4, allp.size - 1)):
-            gap = (mods[j + 1] - mods[j]) / mods[j + 1]
-            if gap > best:
-                best, radius = gap, 0.5 * (mods[j] + mods[j + 1])
-        if best <= 1e-9:
-            raise CertificationError("candidate poles too close in modulus to place a contour")
-        inside = allp[mods < radius]
-        expected = int(np.sum(np.where(inside.imag > 0, 2, 1)))
-        count = self.count(radius)
-        if count.zeros != expected:
-            raise CertificationError(
-                f"the argument principle counts {count.zeros} poles with |s| < {radius:.6g} "
-                f"rad/s but {expected} were found"
-            )
-        return inside, (float(radius), count)
+        return certify_disk(self.log_characteristic, roots, n, m0)
 
     # ------------------------------------------------------------------ stability
     def stability(self, radius: float | None = None) -> Stability:
@@ -856,18 +793,6 @@ class ExactClosedLoop(ClosedLoop):
 def _ref_units(o: Output) -> str:
     """Units of a response to a profile: the output's own (the profile carries its units)."""
     return o.units.replace(" per unit torque", "")
-
-
-def _unique(roots: CArray) -> CArray:
-    """Roots with near-duplicates (within 1e-8 relative) merged."""
-    if roots.size == 0:
-        return roots
-    r = roots[np.argsort(np.abs(roots), kind="stable")]
-    keep: list[complex] = []
-    for z in r:
-        if not any(abs(z - k) <= 1e-8 * max(abs(z), 1e-300) for k in keep[-8:]):
-            keep.append(complex(z))
-    return np.asarray(keep, dtype=complex)
 
 
 __all__ = [

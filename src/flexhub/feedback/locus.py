@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ..lti.roots import CertificationError
 from ..model import Model
 from .closed_loop import closed_loop
 from .controllers import ControllerLike, as_controller
-from .roots import CertificationError
 
 CArray = NDArray[np.complex128]
 

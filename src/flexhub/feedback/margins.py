@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
-from ..exact.modes import refine_brackets
+from ..lti.roots import refine_brackets
 
 FArray = NDArray[np.float64]
 

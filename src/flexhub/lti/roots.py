@@ -30,6 +30,7 @@ no overflow. Convergence is superlinear (order 1.6); iterations stop at a few ul
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -37,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 CArray = NDArray[np.complex128]
+FArray = NDArray[np.float64]
 LogF = Callable[[CArray], CArray]
 
 #: Largest change of argument (rad) allowed over one step of the contour.
@@ -244,3 +246,168 @@ def continuous_phase(
     if owner.size:  # unresolved (a zero on the path): take the principal increment
         np.add.at(total, owner, _wrap(pb - pa))
     return np.concatenate([[ph[0]], ph[0] + np.cumsum(total)])
+
+
+def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
+    """The sign change of f in each bracket [lo, up], to the last bit.
+
+    Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step
+    that leaves the bracket, or fails to halve it, becomes a bisection, so the bracket always
+    shrinks at least as fast as plain bisection does every other step.
+    """
+    flo, fup = f(lo), f(up)
+    side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
+    width = up - lo
+    for it in range(200):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = (lo * fup - up * flo) / (fup - flo)
+        # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
+        # that the last steps close the bracket instead of stalling at one end
+        tiny = 2.0 * np.spacing(up)
+        c = np.clip(np.where(np.isfinite(c), c, 0.5 * (lo + up)), lo + tiny, up - tiny)
+        bad = (up - lo <= 2.0 * tiny) | (it % 3 == 2) & (up - lo > 0.5 * width)
+        c = np.where(bad, 0.5 * (lo + up), c)
+        if it % 3 == 2:
+            width = up - lo
+        fc = f(c)
+        hit = fc == 0
+        left = (np.sign(fc) == np.sign(flo)) & ~hit  # root in (c, up]
+        # Illinois: halve the stale end's value when the same end moves twice running
+        fup = np.where(left & (side == -1), 0.5 * fup, fup)
+        flo = np.where(~left & ~hit & (side == 1), 0.5 * flo, flo)
+        lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
+        up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
+        side = np.where(left, -1, 1).astype(np.int8)
+        if np.all(up - lo <= 2.0 * np.spacing(up)):
+            break
+    return 0.5 * (lo + up)
+
+
+def unique(roots: CArray) -> CArray:
+    """Roots ordered by modulus, with near-duplicates (within 1e-8 relative) merged."""
+    if roots.size == 0:
+        return roots
+    r = roots[np.argsort(np.abs(roots), kind="stable")]
+    keep: list[complex] = []
+    for z in r:
+        if not any(abs(z - k) <= 1e-8 * max(abs(z), 1e-300) for k in keep[-8:]):
+            keep.append(complex(z))
+    return np.asarray(keep, dtype=complex)
+
+
+def real_axis_roots(logf: LogF, guesses: FArray) -> FArray:
+    """Real zeros of a real-on-the-axis F near each (negative) guess: sign scan, bisection.
+
+    F grows like e^{c√|s|} along the negative real axis, so secant steps far from a root
+    are tiny and can stall; there F is real, so its sign brackets the root.
+    """
+    found: list[FArray] = []
+
+    def sign(z: FArray) -> FArray:
+        return np.sign(np.cos(logf(z.astype(complex)).imag))  # F real: ±|F|
+
+    for g0 in guesses:
+        x = g0 * np.linspace(0.5, 1.5, 401)
+        sg = sign(x)
+        i = np.flatnonzero(sg[:-1] * sg[1:] < 0)
+        if i.size:
+            lo, up = np.minimum(x[i], x[i + 1]), np.maximum(x[i], x[i + 1])
+            found.append(refine_brackets(sign, lo, up))
+    return np.concatenate(found) if found else np.zeros(0)
+
+
+def polish(logf: LogF, guesses: CArray, scale: float) -> CArray:
+    """Zeros of F (real coefficients) in the closed upper half-plane, polished from guesses.
+
+    Guesses are folded into Im s ≥ 0, polished by :func:`refine` with steps capped near each
+    guess, stalled real guesses handed to :func:`real_axis_roots`, zeros within 1e-9 of the
+    real axis snapped onto it, and duplicates merged (:func:`unique`).
+
+    Parameters
+    ----------
+    logf
+        Complex logarithm of F.
+    guesses
+        Starting points (either half-plane).
+    scale
+        A typical modulus (rad/s), below which 1e-9·scale counts as the origin.
+    """
+    g = np.asarray(guesses, dtype=complex)
+    g = np.where(g.imag < 0, g.conj(), g)
+    g = g[np.abs(g) > 0]
+    if g.size == 0:
+        return g
+    g = np.where(np.abs(g) < 1e-9 * scale, 1e-9 * scale * (1 + 1j), g)
+    srt = np.sort(np.abs(g))
+    gap = np.diff(srt)
+    spacing = np.min(gap[gap > 0]) if np.any(gap > 0) else scale
+    cap = np.maximum(0.3 * np.abs(g), 0.5 * spacing)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        roots, ok = refine(logf, g, cap)
+    stalled = ~ok & (np.abs(g.imag) <= 1e-6 * np.abs(g)) & (g.real < 0)
+    real = real_axis_roots(logf, g[stalled].real)
+    roots = np.concatenate([roots[ok & np.isfinite(roots)], real.astype(complex)])
+    roots = np.where(roots.imag < 0, roots.conj(), roots)
+    near = np.abs(roots.imag) <= 1e-9 * np.abs(roots)
+    if near.any():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            rr, okr = refine(logf, roots[near].real.astype(complex), cap[: near.sum()])
+        roots[near] = np.where(okr, rr.real, roots[near].real)
+    return unique(roots)
+
+
+def certify_disk(
+    logf: LogF, roots: CArray, n: int, m0: int, max_radius: float = np.inf
+) -> tuple[CArray, tuple[float, Count]]:
+    """Certify that ``roots`` (Im ≥ 0) and ``m0`` zeros at s = 0 are all of F's zeros in a disk.
+
+    The radius R sits in the widest relative gap of the moduli just past the n-th zero
+    (counting the origin's); the argument principle on |s| = R must count every zero inside
+    (a complex pair twice, a real zero once, the origin ``m0`` times).
+
+    Parameters
+    ----------
+    logf
+        Complex logarithm of F (real coefficients).
+    roots
+        Candidate zeros, Im s ≥ 0, none at the origin.
+    n
+        How many zeros (with the origin's) must lie inside.
+    m0
+        Multiplicity of the zero at s = 0.
+    max_radius
+        F is analytic only for |s| below this (a singularity of F lies on it).
+
+    Returns
+    -------
+    inside, (radius, count)
+        The zeros inside, by modulus, and the certificate.
+    """
+    roots = roots[np.argsort(np.abs(roots), kind="stable")]
+    have = m0 + roots.size
+    if have <= n:
+        raise CertificationError(f"only {have} candidate zeros for n = {n}")
+    allp = np.concatenate([np.zeros(m0, complex), roots])
+    mods = np.abs(allp)
+    lo = max(n - 1, m0)
+    best, radius = -1.0, 0.0
+    for j in range(lo, min(lo + 4, allp.size - 1)):
+        if mods[j] >= max_radius:
+            break
+        top = min(mods[j + 1], max_radius)
+        gap = (top - mods[j]) / top
+        if gap > best:
+            best, radius = gap, 0.5 * (mods[j] + top)
+    if best <= 1e-9:
+        raise CertificationError("candidate zeros too close in modulus to place a contour")
+    inside = allp[mods < radius]
+    expected = int(np.sum(np.where(inside.imag > 0, 2, 1)))
+    count = count_zeros(logf, circle(0.0, radius))
+    if count.zeros != expected:
+        raise CertificationError(
+            f"the argument principle counts {count.zeros} zeros with |s| < {radius:.6g} "
+            f"rad/s but {expected} were found"
+        )
+    return inside, (float(radius), count)
