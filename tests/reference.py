@@ -296,3 +296,56 @@ def residue_mp(system: HubBeam, omega: float, x: float | None = None) -> float:
             ratio = (w - (mp.mpf(system.hub_radius) + mp.mpf(x)) * sol["theta"]) / sol["theta"]
             r = r * ratio
         return float(mp.re(r)), float(wr * lam**2)
+
+
+def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40):
+    """θ/u and ȳ(x)/u of the *damped* system, solved in the relative deflection ȳ directly.
+
+    ``EI(1+τs) ȳ'''' + (ρs² + cs) ȳ = −ρs²(r + x)θ`` (dimensional x), so
+    ``ȳ = Σ C_k e^{β_k x} + κ_p (r + x) θ`` with ``EI(1+τs) β⁴ = −(ρs² + cs)`` and
+    ``κ_p = −ρs²/(ρs² + cs)``; root ``ȳ(0) = ȳ'(0) = 0``; tip
+    ``EI* ȳ'''(L) = m s² (ȳ(L) + (r+L)θ)``, ``EI* ȳ''(L) = −I_tip s² (ȳ'(L) + θ)``; hub
+    ``(I_hub s² + c_h s) θ + EI*(r ȳ'''(0) − ȳ''(0)) = u`` — per appendage, with n identical
+    appendages each adding its root load to the hub. Returns (θ/u, [ȳ(x)/u ...]) and the
+    5×5 determinant (a function of s whose zeros are the poles, up to a nonzero factor).
+    """
+    with mp.workdps(digits):
+        s = mp.mpc(s)
+        EI = mp.mpf(system.youngs_modulus) * mp.mpf(system.area_moment)
+        EIs = EI * (1 + mp.mpf(system.kelvin_voigt) * s)
+        rho, c = mp.mpf(system.linear_density), mp.mpf(system.beam_viscous)
+        r, L = mp.mpf(system.hub_radius), mp.mpf(system.length)
+        m, J = mp.mpf(system.tip_mass), mp.mpf(system.tip_inertia)
+        Ih, ch = mp.mpf(system.hub_inertia), mp.mpf(system.hub_viscous)
+        N = system.appendages
+        q = rho * s**2 + c * s
+        b0 = mp.root(-q / EIs, 4)
+        betas = [b0 * mp.expjpi(mp.mpf(k) / 2) for k in range(4)]
+        kp = -rho * s**2 / q
+
+        def col(beta, d, x):  # d-th derivative of e^{beta x}
+            return beta**d * mp.exp(beta * x)
+
+        A = mp.matrix(5, 5)
+        for k, bk in enumerate(betas):
+            A[0, k] = col(bk, 0, 0)
+            A[1, k] = col(bk, 1, 0)
+            A[2, k] = EIs * col(bk, 3, L) - m * s**2 * col(bk, 0, L)
+            A[3, k] = EIs * col(bk, 2, L) + J * s**2 * col(bk, 1, L)
+            A[4, k] = N * EIs * (r * col(bk, 3, 0) - col(bk, 2, 0))
+        # the particular part kp (r + x) θ: value, slope 1·kp, no 2nd/3rd derivative
+        A[0, 4] = kp * r
+        A[1, 4] = kp
+        A[2, 4] = -m * s**2 * (kp * (r + L) + (r + L))
+        A[3, 4] = J * s**2 * (kp + 1)
+        A[4, 4] = Ih * s**2 + ch * s
+        b = mp.matrix([0, 0, 0, 0, 1])
+        sol = mp.lu_solve(A, b)
+        theta = sol[4]
+        ys = []
+        for x in xs:
+            x = mp.mpf(x)
+            ys.append(
+                sum(sol[k] * col(bk, 0, x) for k, bk in enumerate(betas)) + kp * (r + x) * theta
+            )
+        return complex(theta), [complex(y) for y in ys], mp.det(A)

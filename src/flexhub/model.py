@@ -230,6 +230,11 @@ class ModeShapes:
         Hub rotation of each mode (rad), 0 for a clamped hub; ``(n,)``.
     deflection, slope, curvature
         ȳ (length), ȳ' (rad) and w'' (1/length) of each mode at each x; ``(n, X)``.
+    family
+        Which family each mode belongs to, where the model says: ``"coupled"`` (it moves
+        the hub), ``"hub-still"`` (several appendages whose root moments cancel: the hub
+        stays still, uncontrollable from the hub torque) or ``"clamped"`` (clamped hub).
+        Empty where the model does not say.
 
     Notes
     -----
@@ -243,6 +248,7 @@ class ModeShapes:
     deflection: NDArray[np.float64]
     slope: NDArray[np.float64]
     curvature: NDArray[np.float64]
+    family: tuple[str, ...] = ()
 
 
 class Model(ABC):

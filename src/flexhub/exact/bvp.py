@@ -123,31 +123,55 @@ class KrylovBasis:
 Basis = ExpBasis | KrylovBasis
 
 
-def system_matrix(basis: Basis, mu: Array, dims: tuple[float, float, float, float]) -> Array:
+def system_matrix(
+    basis: Basis,
+    mu: Array,
+    dims: tuple[float, float, float, float],
+    damped: tuple[Array, Array, Array, Array] | None = None,
+) -> Array:
     """The 5×5 matrix of the boundary-value problem, rows scaled to unit max-norm.
 
     Row 5 (the hub) has right-hand side ``1/d⁴`` for a unit normalised torque ``ũ = uL/EI``;
     :func:`rhs` gives it with the same scaling.
+
+    ``damped = (κ, a, b, μh)`` per point gives the damped problem of
+    :mod:`flexhub.exact.damped` in its variable ``w = ȳ + κ(r + x)θ``: root conditions
+    ``w(0) = κrθ, w'(0) = κθ``, tip loads ``a = m̂·g``, ``b = ĵ·g`` acting on the absolute
+    tip motion ``w + (1 − κ)(r + x)θ``, hub term ``μh``. Undamped: κ = 1, a = m̂μ, b = ĵμ,
+    μh = ĥμ.
     """
     rhat, mhat, jhat, hhat = dims
+    if damped is None:
+        one = np.ones_like(mu)
+        kappa, a, b, muh = one, mhat * mu, jhat * mu, hhat * mu
+    else:
+        kappa, a, b, muh = damped
     d = basis.d
     d0, d1 = basis.at_ends()
     n = mu.shape[0]
     A = np.zeros((n, 5, 5), dtype=complex)
     A[:, 0, :4] = d0[:, 0]
-    A[:, 0, 4] = -rhat
+    A[:, 0, 4] = -rhat * kappa
     A[:, 1, :4] = d0[:, 1]
-    A[:, 1, 4] = -1.0 / d
-    A[:, 2, :4] = d1[:, 3] + (mhat * mu / d**3)[:, None] * d1[:, 0]
-    A[:, 3, :4] = d1[:, 2] - (jhat * mu / d)[:, None] * d1[:, 1]
+    A[:, 1, 4] = -kappa / d
+    A[:, 2, :4] = d1[:, 3] + (a / d**3)[:, None] * d1[:, 0]
+    A[:, 3, :4] = d1[:, 2] - (b / d)[:, None] * d1[:, 1]
     A[:, 4, :4] = (rhat / d)[:, None] * d0[:, 3] - (1.0 / d**2)[:, None] * d0[:, 2]
-    A[:, 4, 4] = -hhat * mu / d**4
+    A[:, 4, 4] = -muh / d**4
+    if damped is not None:
+        A[:, 2, 4] = (1.0 - kappa) * a * (rhat + 1.0) / d**3
+        A[:, 3, 4] = -(1.0 - kappa) * b / d**2
     return A
 
 
-def solve(basis: Basis, mu: Array, dims: tuple[float, float, float, float]) -> Array:
+def solve(
+    basis: Basis,
+    mu: Array,
+    dims: tuple[float, float, float, float],
+    damped: tuple[Array, Array, Array, Array] | None = None,
+) -> Array:
     """Coefficients and θ (last entry) for a unit normalised torque; shape (N, 5)."""
-    A = system_matrix(basis, mu, dims)
+    A = system_matrix(basis, mu, dims, damped)
     b = np.zeros(A.shape[:2], dtype=complex)
     b[:, 4] = 1.0 / basis.d**4
     scale = np.abs(A).max(axis=2)

@@ -85,7 +85,7 @@ def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:
 
 
 def _coefficients(
-    lam: NDArray[Any], rhat: float, mhat: float, jhat: float, hhat: float
+    lam: NDArray[Any], rhat: float, mhat: Any, jhat: Any, hhat: Any
 ) -> tuple[tuple[NDArray[Any], ...], tuple[NDArray[Any], ...]]:
     """Polynomial coefficients of Δ_c and Δ_f, ordered (1, sh·c, ch·s, ch·c, sh·s).
 
@@ -168,7 +168,7 @@ def _characteristic_large(
 
 
 def characteristic_complex(
-    lam: Array, rhat: float, mhat: float, jhat: float, hhat: float
+    lam: Array, rhat: float, mhat: Any, jhat: Any, hhat: Any
 ) -> tuple[Array, Array]:
     """``(Δ_c, Δ_f)`` times ``4 e^{−λ} e^{iλ}`` for λ in the canonical sector."""
     E = np.exp(-lam)

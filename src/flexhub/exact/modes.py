@@ -22,7 +22,9 @@ any mode number: the scaled forms neither overflow nor cancel.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -210,14 +212,40 @@ def hub_laurent_constant(model: Model, radius: float) -> float:
     return float(np.mean(g).real)
 
 
-def modal_data(model: Model, n: int, damping: float, static_correction: bool) -> ModalModel:
-    system = model.system
-    modes = _exact_modes(system, n, "free")
-    omega = system.frequency_scale * modes.lam**2
-    theta = modes.coef[:, 4].real
+def clamped_modes(system: HubBeam, n: int) -> tuple[FArray, Callable[[str, FArray], FArray]]:
+    """The first n clamped-hub modes of one appendage: ω and their values at x (ModeValues)."""
+    modes = _exact_modes(system, n, "clamped")
+    modes = _Modes(modes.lam, modes.coef * np.array([1, 1, 1, 1, 0]), modes.small)
 
     def values(kind: str, x: FArray) -> FArray:
-        return _values(system, modes, kind, x)
+        xa = np.asarray(x, dtype=float)
+        return _values(system, modes, kind, xa.reshape(-1)).reshape((n, *xa.shape))
+
+    return system.frequency_scale * modes.lam**2, values
+
+
+def modal_data(
+    model: Model,
+    n: int,
+    damping: Any,
+    static_correction: bool,
+    base: ModalModel | None = None,
+) -> ModalModel:
+    """The exact modal model of n modes, or ``base`` (same modes) with the static correction."""
+    values: Callable[[str, FArray], FArray]
+    if base is None:
+        system = model.system
+        modes = _exact_modes(system, n, "free")
+        omega = system.frequency_scale * modes.lam**2
+        theta = modes.coef[:, 4].real
+
+        def _modal_values(kind: str, x: FArray) -> FArray:
+            return _values(system, modes, kind, x)
+
+        values = _modal_values
+        family: tuple[str, ...] = ("coupled",) * n
+    else:
+        omega, theta, values, family = base.omega, base.theta, base.mode_values, base.family
 
     static = None
     if static_correction:
@@ -233,12 +261,13 @@ def modal_data(model: Model, n: int, damping: float, static_correction: bool) ->
             return full - kept.reshape(xa.shape)
 
     return ModalModel(
-        system,
+        model.system,
         omega,
         theta,
         values,
-        system.total_inertia,
+        model.system.total_inertia,
         damping,
         static,
         name=f"exact modal ({n} modes{' + static' if static_correction else ''})",
+        family=family,
     )

@@ -33,6 +33,7 @@ The functions have real coefficients, so G(conj s) = conj G(s) holds exactly.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from typing import Any
 
 import numpy as np
@@ -40,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..lti.modal import ModalModel, inverse_square, output_names, power_law_tail
 from ..lti.profiles import Profile
+from ..lti.roots import Certificate, CertificationError, PoleTable, certify_disk, polish
 from ..lti.statespace import StateSpaceModel
 from ..lti.time_response import TimeResponse, check_times, until_bounded
 from ..model import (
@@ -55,6 +57,7 @@ from ..model import (
 )
 from ..system import HubBeam
 from . import bvp
+from .damped import Damping
 from .functions import (
     SMALL_LAMBDA,
     canonical_lambda,
@@ -65,11 +68,16 @@ from .functions import (
     krylov_h,
     small_tip,
 )
-from .modes import count_below, modal_data, mode_shapes, natural_lambdas
+from .modes import clamped_modes, count_below, modal_data, mode_shapes, natural_lambdas
 
 Array = NDArray[np.complex128]
+CArray = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
 _CHUNK = 8192
+
+
+class DampedSystemWarning(UserWarning):
+    """An undamped quantity (natural frequencies) was asked of a damped system."""
 
 
 def _safe_ratio(num: Array, den: Array) -> Array:
@@ -109,12 +117,17 @@ class ExactModel(Model):
 
     def __init__(self, system: HubBeam | None = None) -> None:
         self.system = HubBeam.paper() if system is None else system
-        sysm = self.system
+        # n identical appendages: every transfer function from the hub torque is that of
+        # one appendage on I_hub/n (and c_h/n), divided by n (HubBeam.one_appendage)
+        sysm = self._one = self.system.one_appendage()
+        self._n = self.system.appendages
         self._dims = sysm.dimensionless
         self._wref = sysm.frequency_scale
         self._L = sysm.length
         self._EI = sysm.bending_stiffness
+        self._damping = Damping(sysm) if sysm.is_damped else None
         self._lambda_cache: dict[tuple[int, str], NDArray[np.float64]] = {}
+        self._pole_cache: dict[tuple[int, str], tuple[CArray, Certificate]] = {}
 
     @property
     def name(self) -> str:
@@ -144,11 +157,19 @@ class ExactModel(Model):
         sa = np.asarray(s, dtype=complex)
         flat = sa.reshape(-1)
         out = np.empty(flat.shape, dtype=complex)
+        step = self._hub_angle_flat if self._damping is None else self._hub_angle_damped
         # Work in cache-sized chunks: the formula has ~40 temporaries, and at 1e6 points
         # allocating them (not the arithmetic) would dominate.
         for i in range(0, flat.size, _CHUNK):
-            out[i : i + _CHUNK] = self._hub_angle_flat(flat[i : i + _CHUNK])
+            out[i : i + _CHUNK] = step(flat[i : i + _CHUNK])
+        if self._n > 1:
+            out = _scaled(out, 1.0 / self._n)
         return out.reshape(sa.shape)
+
+    def _hub_angle_damped(self, sa: Array) -> Array:
+        assert self._damping is not None
+        g = _scaled(self._damping.hub_angle(sa), self._L / self._EI)
+        return np.where(np.isinf(g), g, np.where(sa.imag == 0, g.real + 0j, g))
 
     def _hub_angle_flat(self, sa: Array) -> Array:
         scale = self._L / self._EI
@@ -193,19 +214,40 @@ class ExactModel(Model):
             ``Δ_c(s) = d_c·e^ell`` and ``Δ_f(s) = d_f·e^ell``: entire functions of s whose
             zeros are the clamped-hub and free-hub poles (with the rigid double zero of Δ_f
             at s = 0), and ``θ/u = (L/EI) Δ_c/Δ_f``. See
-            :func:`~flexhub.exact.functions.characteristic_scaled`.
+            :func:`~flexhub.exact.functions.characteristic_scaled`. With damping they come
+            from :mod:`flexhub.exact.damped` (and ``1 + τs`` is folded into d_f). With
+            several appendages they describe the family that moves the hub (d_c carries the
+            factor 1/n); the hub-still family cancels from every hub-torque transfer function.
         """
         sa = np.asarray(s, dtype=complex)
-        mu = np.asarray(-((sa / self._wref) ** 2), dtype=complex)
-        return characteristic_scaled(mu, self._dims)
+        if self._damping is not None:
+            # θ/u = (L/EI*) Δ_c/Δ_f with EI* = EI(1 + τs): fold 1 + τs into d_f
+            dc, df, ell = self._damping.characteristic(sa)
+            df = df * (1.0 + self._one.kelvin_voigt * sa)
+        else:
+            mu = np.asarray(-((sa / self._wref) ** 2), dtype=complex)
+            dc, df, ell = characteristic_scaled(mu, self._dims)
+        return (dc / self._n if self._n > 1 else dc), df, ell
 
     # ------------------------------------------------------------------ fields
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> Array:
         order = _ORDER[kind]
-        f = self._fields(s, x, order)
+        f = self._fields(s, x, order) if self._damping is None else self._damped_fields(s, x, order)
         # undo the normalisation: ȳ = L·f₀ (per ũ = uL/EI), ȳ' = f₁, M = f₂, V = f₃/L
         scale = (self._L**2 / self._EI, self._L / self._EI, 1.0, 1.0 / self._L)[order]
-        return f if order == 2 else _scaled(f, scale)
+        scale /= self._n  # each of n appendages carries u/n
+        return f if scale == 1.0 else _scaled(f, scale)
+
+    def _damped_fields(self, s: ArrayLike, x: ArrayLike, order: int) -> Array:
+        assert self._damping is not None
+        sa = np.asarray(s, dtype=complex)
+        xhat = check_x(self.system, x) / self._L
+        shape = np.broadcast_shapes(sa.shape, xhat.shape)
+        sb = np.broadcast_to(sa, shape).reshape(-1)
+        xb = np.broadcast_to(xhat, shape).reshape(-1)
+        out = self._damping.field(sb, xb, order)
+        out = np.where(np.isinf(out), out, np.where(sb.imag == 0, out.real + 0j, out))
+        return out.reshape(shape)
 
     def _fields(self, s: ArrayLike, x: ArrayLike, order: int) -> Array:
         """Relative field ``d^order ȳ/dx̂^order`` per unit *normalised* torque ũ = uL/EI.
@@ -316,7 +358,37 @@ class ExactModel(Model):
         """
         if n is None:
             raise ValueError("n = None: the exact model has infinitely many modes; give n >= 1")
-        return self._wref * self._lambdas(check_count(n), check_hub(hub)) ** 2
+        n, hub = check_count(n), check_hub(hub)
+        if self._damping is not None:
+            warnings.warn(
+                "natural_frequencies gives the undamped system's frequencies; this system is "
+                "damped: its poles are ExactModel.poles(n)",
+                DampedSystemWarning,
+                stacklevel=2,
+            )
+        return self._frequencies(n, hub)[0]
+
+    def _frequencies(self, n: int, hub: Hub) -> tuple[NDArray[np.float64], NDArray[np.str_]]:
+        """The first n undamped frequencies of every appendage, and each one's family.
+
+        With one appendage every mode is ``"coupled"`` (it moves the hub). With n > 1 the
+        free hub has the family of one appendage on ``I_hub/n`` (``"coupled"``) and the
+        clamped-hub frequencies of one appendage, each ``n − 1`` times (``"hub-still"``: the
+        root moments cancel); a clamped hub has every clamped frequency n times.
+        """
+        w = self._wref
+        N = self._n
+        if N == 1:
+            label = "coupled" if hub == "free" else "clamped"
+            return w * self._lambdas(n, hub) ** 2, np.full(n, label)
+        clamped = w * self._lambdas(n, "clamped") ** 2
+        if hub == "clamped":
+            return np.repeat(clamped, N)[:n], np.full(n, "clamped")
+        coupled = w * self._lambdas(n, "free") ** 2
+        allw = np.concatenate([coupled, np.repeat(clamped, N - 1)])
+        fam = np.array(["coupled"] * n + ["hub-still"] * (n * (N - 1)))
+        order = np.argsort(allw, kind="stable")[:n]
+        return allw[order], fam[order]
 
     def _lambdas(self, n: int, hub: Hub) -> NDArray[np.float64]:
         """Certified wavenumbers, remembered per (n, hub): the system is frozen."""
@@ -347,30 +419,248 @@ class ExactModel(Model):
         w = np.asarray(omega, dtype=float)
         if np.any(~np.isfinite(w)) or np.any(w < 0):
             raise ValueError("omega must be finite and >= 0 (rad/s)")
-        c = count_below(self._dims, np.sqrt(w / self._wref), check_hub(hub))
+        hub = check_hub(hub)
+        lam = np.sqrt(w / self._wref)
+        c = count_below(self._dims, lam, hub)
+        if self._n > 1:
+            clamped = count_below(self._dims, lam, "clamped")
+            c = c + (self._n - 1) * clamped if hub == "free" else self._n * clamped
         return int(c) if np.ndim(omega) == 0 else c
 
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
+        """Undamped mode shapes of the first n modes, seen on appendage 1.
+
+        With several appendages the modes are normalised over the whole structure; a
+        ``"hub-still"`` mode is one of the ``n − 1`` combinations whose root moments cancel,
+        chosen so that the first of each group is the one that moves appendage 1 (the others
+        leave it still). ``ModeShapes.family`` says which mode is which.
+        """
         xa = check_x(self.system, x).reshape(-1)
-        return mode_shapes(self.system, check_count(n), xa, check_hub(hub))
+        n, hub = check_count(n), check_hub(hub)
+        if self._n == 1:
+            return mode_shapes(self._one, n, xa, hub)
+        _, fam = self._frequencies(n, hub)
+        parts = {
+            "coupled": mode_shapes(self._one, n, xa, "free"),
+            "clamped": mode_shapes(self._one, n, xa, "clamped"),
+        }
+        return _union_shapes(parts, fam, self._n, hub)
 
     # ------------------------------------------------------------------ modal models
     def modal_model(
-        self, n: int, damping: float = 0.0, static_correction: bool = False
+        self, n: int, damping: float | None = None, static_correction: bool = False
     ) -> ModalModel:
         """The exact modal expansion truncated to ``n`` flexible modes.
 
         Parameters
         ----------
         n
-            Flexible modes kept (≥ 1).
+            Flexible modes kept (≥ 1), of every family (``ModalModel.family``).
         damping
-            Modal damping ratio ζ ≥ 0 of every mode.
+            Modal damping ratio ζ ≥ 0 of every mode. ``None`` (the default) takes the
+            system's own: none for an undamped system; for a damped one each mode k gets
+            the exact damped pole ``p_k`` (``ω_k = |p_k|``, ``ζ_k = −Re p_k/|p_k|``) of
+            :meth:`poles`, on the undamped mode shapes. The poles are then exact; the
+            residues are the undamped modes' — exact for Kelvin–Voigt damping alone (it is
+            proportional, C = τK), first order in the damping otherwise.
         static_correction
             Add the left-out modes' static contribution as a constant, computed exactly from
             the closed form (Laurent coefficient at s = 0).
         """
-        return modal_data(self, check_count(n), check_damping(damping), static_correction)
+        n = check_count(n)
+        if damping is not None:
+            zeta: Any = check_damping(damping)
+        elif self._damping is None:
+            zeta = 0.0
+        else:
+            zeta = None
+        if self._n == 1 and self._damping is None:
+            return modal_data(self, n, zeta, static_correction)
+        base = modal_data(ExactModel(self._one.undamped()), n, 0.0, False)
+        omega, fam = self._frequencies(n, "free")
+        coupled = fam == "coupled"
+        N = self._n
+        if N > 1:
+            _, still_values = clamped_modes(self._one, n)
+        theta = np.zeros(n)
+        w1 = 1.0 / np.sqrt(N)
+        theta[coupled] = base.theta[: coupled.sum()] * w1
+        k_still = np.cumsum(~coupled) - 1  # index of each hub-still mode among them
+        group, member = np.divmod(k_still, max(N - 1, 1))
+        lead = np.where(member == 0, np.sqrt((N - 1) / N), 0.0)
+
+        def values(kind: str, x: NDArray[np.float64]) -> NDArray[np.float64]:
+            out = np.zeros((n, *np.shape(x)))
+            out[coupled] = base.mode_values(kind, x)[: coupled.sum()] * w1
+            if N > 1 and (~coupled).any():
+                v = still_values(kind, x)[group[~coupled]]
+                out[~coupled] = v * lead[~coupled].reshape((-1,) + (1,) * np.ndim(x))
+            return out
+
+        if zeta is None:
+            if self._one.hub_viscous > 0:
+                raise ValueError(
+                    "hub_viscous > 0: a modal model's rigid-body mode is undamped; use the "
+                    "exact transfer functions and poles(), or a finite-element model"
+                )
+            p = self._family_poles(n)
+            if np.any(p.imag <= 0):
+                k = int(np.flatnonzero(p.imag <= 0)[0]) + 1
+                raise ValueError(
+                    f"mode {k} of the first {n} is overdamped (a real pole): a modal model "
+                    "needs 0 <= ζ < 1; keep fewer modes"
+                )
+            zeta = -p.real / np.abs(p)
+            omega = np.abs(p)
+            if static_correction:
+                raise ValueError(
+                    "static_correction needs an undamped system (with damping the hub angle "
+                    "has a 1/s term at the rigid-body pole)"
+                )
+        mm = ModalModel(
+            self.system,
+            omega,
+            theta,
+            values,
+            self.system.total_inertia,
+            zeta,
+            None,
+            name=f"exact modal ({n} modes)",
+            family=tuple(str(f) for f in fam),
+        )
+        if static_correction:
+            mm = modal_data(self, n, zeta, True, mm)
+        return mm
+
+    # ------------------------------------------------------------------ damped poles
+    def poles(self, n: int = 10, hub: Hub = "free") -> CArray:
+        """The first ``n`` poles in the closed upper half-plane, by |s|, certified complete.
+
+        Parameters
+        ----------
+        n
+            How many (≥ 1). The rigid-body pole(s) at s = 0 are left out; with hub friction
+            its partner ``≈ −c_h/J`` on the negative real axis is a pole like any other.
+        hub
+            ``"free"`` (poles of θ/u) or ``"clamped"`` (the hub held still).
+
+        Returns
+        -------
+        ndarray of complex
+            rad/s. Undamped: ``iω_k`` (certified by mode counting). Damped: zeros of the
+            characteristic function, certified by an argument-principle count on a circle
+            (:meth:`pole_certificate`); :meth:`pole_table` gives damping ratios and damped
+            frequencies. With several appendages both families are listed (the hub-still
+            family's from the clamped-hub function, each ``appendages − 1`` times).
+
+        Raises
+        ------
+        ValueError
+            With Kelvin–Voigt damping, if fewer than n poles lie below |s| = 1/τ, where the
+            overdamped poles of the high modes accumulate (an essential singularity).
+
+        Examples
+        --------
+        >>> from flexhub import ExactModel, HubBeam
+        >>> damped = ExactModel(HubBeam.paper().replace(kelvin_voigt=1e-4))
+        >>> p = damped.poles(2)
+        >>> bool(abs(p[0] ** 2 + 1e-4 * 5.5313**2 * p[0] + 5.5313**2) < 1e-2)
+        True
+        """
+        n, hub = check_count(n), check_hub(hub)
+        if self._damping is None:
+            return np.asarray(1j * self._frequencies(n, hub)[0], dtype=complex)
+        if hub == "free":
+            return self._family_poles(n)
+        clamped = self._damped_poles(-(-n // self._n), "clamped")[0]
+        return np.repeat(clamped, self._n)[:n]
+
+    def pole_table(self, n: int = 10, hub: Hub = "free") -> PoleTable:
+        """:meth:`poles` with natural frequencies |s|, damping ratios and damped frequencies.
+
+        Parameters
+        ----------
+        n
+            How many poles (≥ 1).
+        hub
+            ``"free"`` or ``"clamped"``.
+        """
+        return PoleTable(self.poles(n, hub))
+
+    def pole_certificate(self, n: int = 10, hub: Hub = "free") -> Certificate:
+        """The argument-principle certificate behind the damped :meth:`poles` (one appendage).
+
+        Parameters
+        ----------
+        n
+            How many poles (≥ 1).
+        hub
+            ``"free"`` or ``"clamped"``.
+        """
+        if self._damping is None:
+            raise ValueError(
+                "the system is undamped: its poles iω_k are certified by mode counting "
+                "(mode_count), not by an argument-principle count"
+            )
+        return self._damped_poles(check_count(n), check_hub(hub))[1]
+
+    def _family_poles(self, n: int) -> CArray:
+        """The first n free-hub poles of every family, by |s| (damped or not)."""
+        if self._damping is None:
+            return np.asarray(1j * self._frequencies(n, "free")[0], dtype=complex)
+        coupled = self._damped_poles(n, "free")[0]
+        if self._n == 1:
+            return coupled
+        still = np.repeat(self._damped_poles(n, "clamped")[0], self._n - 1)
+        allp = np.concatenate([coupled, still])
+        return allp[np.argsort(np.abs(allp), kind="stable")][:n]
+
+    def _damped_poles(self, n: int, hub: Hub) -> tuple[CArray, Certificate]:
+        """Certified zeros of Δ_f (free) or Δ_c (clamped) of one appendage, origin left out."""
+        key = (n, hub)
+        for (k, h), v in self._pole_cache.items():
+            if h == hub and k >= n:
+                return v[0][:n], v[1]
+        assert self._damping is not None
+        damping = self._damping
+        one = self._one
+        which = 1 if hub == "free" else 0
+
+        def logf(z: CArray) -> CArray:
+            d = damping.characteristic(z)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.log(d[which]) + d[2]
+
+        m0 = (1 if one.hub_viscous > 0 else 2) if hub == "free" else 0
+        limit = 1.0 / one.kelvin_voigt if one.kelvin_voigt > 0 else np.inf
+        last = ""
+        for extra in (max(8, n // 4), max(24, n)):
+            w = self._wref * self._lambdas(n + extra, hub) ** 2
+            if np.sum(w < limit) < n:
+                raise ValueError(
+                    f"n = {n}: only {int(np.sum(w < limit))} poles lie below |s| = 1/τ = "
+                    f"{limit:.6g} rad/s (kelvin_voigt = {one.kelvin_voigt:g} s), where the "
+                    "overdamped poles of the high modes accumulate; ask for fewer"
+                )
+            b = one.kelvin_voigt * w**2 + one.beam_viscous / one.linear_density
+            disc = np.sqrt((0.25 * b * b - w * w).astype(complex))
+            guesses = [-0.5 * b + disc, -0.5 * b - disc]
+            if hub == "free" and one.hub_viscous > 0:
+                guesses.append(np.array([-one.hub_viscous / one.total_inertia], dtype=complex))
+            roots = polish(logf, np.concatenate(guesses), self._wref)
+            roots = roots[np.abs(roots) < limit]
+            try:
+                inside, (radius, count) = certify_disk(logf, roots, n + m0, m0, limit)
+            except CertificationError as err:
+                last = str(err)
+                continue
+            poles = inside[np.abs(inside) > 0]
+            cert = Certificate(radius, count, poles)
+            self._pole_cache[key] = (poles, cert)
+            return poles[:n], cert
+        raise CertificationError(
+            f"could not certify the first {n} damped poles ({hub} hub): {last}"
+        )
 
     def forced_response(
         self,
@@ -504,3 +794,35 @@ def _scaled(z: Array, k: float) -> Array:
 def _real_on_axes(g: Array, mu: Array) -> Array:
     """On real μ (s real or on the jω axis) the exact answer is real: drop rounding noise."""
     return np.where(mu.imag == 0, g.real + 0j, g)
+
+
+def _union_shapes(
+    parts: dict[str, ModeShapes], fam: NDArray[np.str_], n_app: int, hub: Hub
+) -> ModeShapes:
+    """Mode shapes of n identical appendages from one appendage's (see ``mode_shapes``)."""
+    copies = n_app - 1 if hub == "free" else n_app
+    lead = np.sqrt((n_app - 1) / n_app) if hub == "free" else 1.0
+    rows: list[tuple[Any, ...]] = []
+    seen = {"coupled": 0, "still": 0}
+    for f in fam:
+        if f == "coupled":
+            p, k, w = parts["coupled"], seen["coupled"], 1.0 / np.sqrt(n_app)
+            seen["coupled"] += 1
+            th = p.hub_angle[k] * w
+        else:
+            p = parts["clamped"]
+            k, j = divmod(seen["still"], copies)
+            seen["still"] += 1
+            w = lead if j == 0 else 0.0
+            th = 0.0
+        rows.append((p.omega[k], th, p.deflection[k] * w, p.slope[k] * w, p.curvature[k] * w))
+    x = parts["coupled"].x
+    return ModeShapes(
+        np.array([r[0] for r in rows]),
+        x,
+        np.array([r[1] for r in rows], dtype=float),
+        np.array([r[2] for r in rows]),
+        np.array([r[3] for r in rows]),
+        np.array([r[4] for r in rows]),
+        tuple(str(f) for f in fam),
+    )

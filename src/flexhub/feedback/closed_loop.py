@@ -59,8 +59,10 @@ from ..lti.frequency_response import FrequencyResponse
 from ..lti.modal import output_names, power_law_tail
 from ..lti.profiles import Profile, Step
 from ..lti.roots import (
+    Certificate,
     CertificationError,
     Count,
+    PoleTable,
     certify_disk,
     circle,
     continuous_phase,
@@ -115,47 +117,6 @@ def closed_loop(model: Model, controller: ControllerLike, sensor: Any = "hub") -
 
 
 @dataclass(frozen=True)
-class PoleTable:
-    """Closed-loop poles with their natural frequencies and damping ratios.
-
-    Parameters
-    ----------
-    poles
-        Complex poles (rad/s), closed upper half-plane, by |s|.
-    """
-
-    poles: CArray
-
-    @property
-    def natural_frequency(self) -> FArray:
-        """|s| (rad/s)."""
-        return np.abs(self.poles)
-
-    @property
-    def damping_ratio(self) -> FArray:
-        """ζ = −Re s/|s| (1 for a pole at the origin)."""
-        w = np.abs(self.poles)
-        return np.where(w > 0, -self.poles.real / np.where(w > 0, w, 1.0), 1.0)
-
-    @property
-    def damped_frequency(self) -> FArray:
-        """Im s (rad/s)."""
-        return self.poles.imag
-
-    def rows(self) -> list[dict[str, float]]:
-        """One dict per pole: real, imag, natural frequency, damping ratio."""
-        return [
-            {
-                "real": float(p.real),
-                "imag": float(p.imag),
-                "natural_frequency_rad_s": float(w),
-                "damping_ratio": float(z),
-            }
-            for p, w, z in zip(self.poles, self.natural_frequency, self.damping_ratio, strict=True)
-        ]
-
-
-@dataclass(frozen=True)
 class Stability:
     """The stability verdict and what it rests on.
 
@@ -186,25 +147,6 @@ class Stability:
     tail: str
     tail_proven: bool
     poles: CArray = field(default_factory=lambda: np.zeros(0, complex))
-
-
-@dataclass(frozen=True)
-class Certificate:
-    """Closed-loop poles certified complete within a radius.
-
-    Parameters
-    ----------
-    radius
-        Every closed-loop pole with |s| < radius is in ``poles`` (rad/s).
-    count
-        The argument-principle count on |s| = radius (both half-planes).
-    poles
-        The poles inside, closed upper half-plane, by |s| (rad/s).
-    """
-
-    radius: float
-    count: Count
-    poles: CArray
 
 
 class ClosedLoop(ABC):

@@ -75,11 +75,13 @@ class ModalModel(Model):
     rigid_inertia
         Inertia J of the rigid-body mode (mass·length²).
     damping
-        Modal damping ratio ζ ≥ 0 applied to every flexible mode.
+        Modal damping ratio ζ ≥ 0 of every flexible mode: one number, or one per mode.
     static
         ``static(kind, x)``: the static correction for the modes left out, or None.
     name
         Display name.
+    family
+        Each mode's family (``"coupled"``, ``"hub-still"``), where the model says.
     """
 
     def __init__(
@@ -89,16 +91,19 @@ class ModalModel(Model):
         theta: ArrayLike,
         mode_values: ModeValues,
         rigid_inertia: float,
-        damping: float = 0.0,
+        damping: float | ArrayLike = 0.0,
         static: Static | None = None,
         name: str = "modal",
+        family: tuple[str, ...] = (),
     ) -> None:
         self.system = system
         self.omega = np.asarray(omega, dtype=float)
         self.theta = np.asarray(theta, dtype=float)
         self._values = mode_values
+        self.mode_values = mode_values
         self.rigid_inertia = float(rigid_inertia)
-        self.damping = check_damping(damping)
+        self.damping: Any = _check_zeta(damping, self.omega.size)
+        self.family = tuple(family)
         self._static = static
         self._name = name
 
@@ -295,10 +300,11 @@ class ModalModel(Model):
         k = avail if n_modes is None else check_count(n_modes, "n_modes", avail)
         n = k + 1
         w = np.concatenate([[0.0], self.omega[:k]])
+        z = np.concatenate([[0.0], np.broadcast_to(zeta, (avail,))[:k]])
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -np.diag(w**2)
-        A[n:, n:] = -np.diag(2.0 * zeta * w)
+        A[n:, n:] = -np.diag(2.0 * z * w)
         b = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta[:k]])
         B = np.concatenate([np.zeros(n), b])[:, None]
         outs = [Output.parse(o, self.system) for o in outputs]
@@ -321,6 +327,19 @@ class ModalModel(Model):
             states,
             tuple(o.units for o in outs),
         )
+
+
+def _check_zeta(damping: Any, n: int) -> Any:
+    """One damping ratio ζ ≥ 0 (a float) or one per mode (an array of n)."""
+    if np.ndim(damping) == 0:
+        return check_damping(damping)
+    z = np.asarray(damping, dtype=float)
+    if z.shape != (n,) or not np.all(np.isfinite(z) & (z >= 0)):
+        raise ValueError(
+            f"damping must be one ratio >= 0 or {n} finite ratios >= 0 (one per mode), "
+            f"got shape {z.shape}"
+        )
+    return z
 
 
 def power_law_tail(mag: NDArray[np.float64]) -> float:

@@ -47,6 +47,66 @@ MAX_ARG_STEP = np.pi / 4
 MAX_LOG_STEP = 1.0
 
 
+@dataclass(frozen=True)
+class PoleTable:
+    """Poles with their natural frequencies and damping ratios.
+
+    Parameters
+    ----------
+    poles
+        Complex poles (rad/s), closed upper half-plane, by |s|.
+    """
+
+    poles: CArray
+
+    @property
+    def natural_frequency(self) -> FArray:
+        """|s| (rad/s)."""
+        return np.abs(self.poles)
+
+    @property
+    def damping_ratio(self) -> FArray:
+        """ζ = −Re s/|s| (1 for a pole at the origin)."""
+        w = np.abs(self.poles)
+        return np.where(w > 0, -self.poles.real / np.where(w > 0, w, 1.0), 1.0)
+
+    @property
+    def damped_frequency(self) -> FArray:
+        """Im s (rad/s)."""
+        return self.poles.imag
+
+    def rows(self) -> list[dict[str, float]]:
+        """One dict per pole: real, imag, natural frequency, damping ratio."""
+        return [
+            {
+                "real": float(p.real),
+                "imag": float(p.imag),
+                "natural_frequency_rad_s": float(w),
+                "damping_ratio": float(z),
+            }
+            for p, w, z in zip(self.poles, self.natural_frequency, self.damping_ratio, strict=True)
+        ]
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Poles certified complete within a radius (closed-loop or damped open-loop).
+
+    Parameters
+    ----------
+    radius
+        Every pole with |s| < radius is in ``poles`` (rad/s).
+    count
+        The argument-principle count on |s| = radius (both half-planes).
+    poles
+        The poles inside, closed upper half-plane, by |s| (rad/s).
+    """
+
+    radius: float
+    count: Count
+    poles: CArray
+
+
 class CertificationError(RuntimeError):
     """The zeros could not be certified complete (a count failed or disagreed)."""
 

@@ -278,7 +278,7 @@ def _blocks(profile: Profile, t: FArray) -> Any:
 
 def modal_response(
     omega: FArray,
-    zeta: float,
+    zeta: float | NDArray[np.float64],
     b: FArray,
     b0: float,
     profile: Profile,
@@ -297,7 +297,7 @@ def modal_response(
     omega
         Flexible natural frequencies (rad/s), shape (n,).
     zeta
-        Modal damping ratio (0 ≤ ζ < 1).
+        Modal damping ratio (0 ≤ ζ < 1), one or one per mode.
     b
         Modal input of each flexible mode (per unit torque).
     b0
@@ -322,7 +322,7 @@ def modal_response(
     ``q̇ = [−|λ|² Im(e) q_a + Im(λ e) q̇_a + b Im(λ J)]/ω_d``.
     """
     n = omega.size
-    if not 0 <= zeta < 1:
+    if not np.all((np.asarray(zeta) >= 0) & (np.asarray(zeta) < 1)):
         raise ValueError(
             f"damping = {zeta!r} is out of range here: modal responses need 0 <= ζ < 1"
         )
