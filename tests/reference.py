@@ -305,9 +305,12 @@ def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40):
     ``ȳ = Σ C_k e^{β_k x} + κ_p (r + x) θ`` with ``EI(1+τs) β⁴ = −(ρs² + cs)`` and
     ``κ_p = −ρs²/(ρs² + cs)``; root ``ȳ(0) = ȳ'(0) = 0``; tip
     ``EI* ȳ'''(L) = m s² (ȳ(L) + (r+L)θ)``, ``EI* ȳ''(L) = −I_tip s² (ȳ'(L) + θ)``; hub
-    ``(I_hub s² + c_h s) θ + EI*(r ȳ'''(0) − ȳ''(0)) = u`` — per appendage, with n identical
-    appendages each adding its root load to the hub. Returns (θ/u, [ȳ(x)/u ...]) and the
-    5×5 determinant (a function of s whose zeros are the poles, up to a nonzero factor).
+    ``(I_hub s² + c_h s) θ + EI*(r ȳ'''(0) − ȳ''(0)) − c s ∫(r + x) ȳ dx = u`` — the last
+    term the reaction on the hub of the viscous load (the damper acts between beam and hub,
+    as in a Rayleigh dissipation ½∫c ȳ̇²), integrated here by mp.quad — per appendage, with n
+    identical appendages each adding its root loads to the hub. Returns (θ/u, [ȳ(x)/u ...])
+    and the 5×5 determinant (a function of s whose zeros are the poles, up to a nonzero
+    factor).
     """
     with mp.workdps(digits):
         s = mp.mpc(s)
@@ -332,13 +335,15 @@ def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40):
             A[1, k] = col(bk, 1, 0)
             A[2, k] = EIs * col(bk, 3, L) - m * s**2 * col(bk, 0, L)
             A[3, k] = EIs * col(bk, 2, L) + J * s**2 * col(bk, 1, L)
-            A[4, k] = N * EIs * (r * col(bk, 3, 0) - col(bk, 2, 0))
+            reaction = mp.quad(lambda x, bk=bk: (r + x) * mp.exp(bk * x), [0, L])
+            A[4, k] = N * (EIs * (r * col(bk, 3, 0) - col(bk, 2, 0)) - c * s * reaction)
         # the particular part kp (r + x) θ: value, slope 1·kp, no 2nd/3rd derivative
         A[0, 4] = kp * r
         A[1, 4] = kp
         A[2, 4] = -m * s**2 * (kp * (r + L) + (r + L))
         A[3, 4] = J * s**2 * (kp + 1)
-        A[4, 4] = Ih * s**2 + ch * s
+        inertia = mp.quad(lambda x: (r + x) ** 2, [0, L])
+        A[4, 4] = Ih * s**2 + ch * s - N * c * s * kp * inertia
         b = mp.matrix([0, 0, 0, 0, 1])
         sol = mp.lu_solve(A, b)
         theta = sol[4]

@@ -398,6 +398,21 @@ class Model(ABC):
             ``"free"`` (poles of θ/u) or ``"clamped"`` (the hub held fixed: zeros of θ/u).
         """
 
+    def poles(self, n: int = 10, hub: Hub = "free") -> NDArray[np.complex128]:
+        """The first ``n`` poles in the closed upper half-plane, by |s| (rad/s).
+
+        The rigid-body pole(s) at s = 0 are left out. An undamped model's poles are
+        ``iω_k``; damped models override this with their damped poles.
+
+        Parameters
+        ----------
+        n
+            How many (≥ 1).
+        hub
+            ``"free"`` (poles of θ/u) or ``"clamped"`` (the hub held still).
+        """
+        return np.asarray(1j * self.natural_frequencies(check_count(n), hub), dtype=complex)
+
     @abstractmethod
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
         """The first ``n`` mass-normalised flexible mode shapes at positions ``x`` (length)."""

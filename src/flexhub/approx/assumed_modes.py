@@ -112,35 +112,31 @@ class AssumedModesModel(DiscreteModel):
             + p.tip_inertia * dphiL
         )
         g = np.sqrt(p.bending_stiffness * w)[:, None] * d2
-        kqq = g.T @ g
-        self._G = np.hstack([np.zeros((x.size, 1)), g])
-        n = self.n_modes + 1
-        M = np.empty((n, n))
-        M[0, 0] = p.total_inertia
-        M[0, 1:] = M[1:, 0] = mtq
-        M[1:, 1:] = mqq
-        K = np.zeros((n, n))
-        K[1:, 1:] = kqq
-        self._M, self._K = M, K
+        mbeam = p.linear_density * (phi * w[:, None]).T @ phi
+        self._build(mtq, mqq, g.T @ g, g, mbeam)
+        self._M = self._M.toarray()
+        self._K = self._K.toarray()
+        self._G = self._G.toarray()
 
     @property
     def mass_matrix(self) -> FArray:
-        return self._M
+        return np.asarray(self._M)
 
     @property
     def stiffness_matrix(self) -> FArray:
-        return self._K
+        return np.asarray(self._K)
 
     def strain_matrix(self) -> FArray:
-        return self._G
+        return np.asarray(self._G)
 
     @cached_property
     def condition_number(self) -> float:
         """2-norm condition number of M after symmetric diagonal (Jacobi) scaling."""
-        d = 1.0 / np.sqrt(np.diag(self._M))
-        return float(np.linalg.cond(self._M * np.outer(d, d)))
+        M = np.asarray(self._M)
+        d = 1.0 / np.sqrt(np.diag(M))
+        return float(np.linalg.cond(M * np.outer(d, d)))
 
-    def output_matrix(self, kind: str, x: FArray) -> FArray:
+    def appendage_output(self, kind: str, x: FArray) -> FArray:
         x = np.asarray(x, dtype=float).reshape(-1)
         order = {"deflection": 0, "slope": 1, "bending_moment": 2, "shear_force": 3}[kind]
         rows = self.basis(x, order)

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel
+from ..lti.modal import ModalModel, inverse_square
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
 from ..lti.time_response import TimeResponse
@@ -37,13 +37,55 @@ from ..model import (
     check_hub,
     check_x,
 )
+from ..system import HubBeam
 
 DENSE_LIMIT = 1300
 FArray = NDArray[np.float64]
 
 
 class DiscreteModel(Model):
-    """Base of :class:`AssumedModesModel` and :class:`FiniteElementModel`."""
+    """Base of :class:`AssumedModesModel` and :class:`FiniteElementModel`.
+
+    ``M q̈ + C q̇ + K q = e_θ u`` with DOF 0 the hub angle, then one block of beam DOFs per
+    appendage. The damping matrix is consistent with the exact model's terms:
+    ``C = τK + (c/ρ)·M_beam + c_h e_θ e_θᵀ`` (Kelvin–Voigt on the strain energy, viscous on
+    the beam's relative motion through the beam-only mass matrix ρ∫NᵢNⱼ, friction at the hub).
+    """
+
+    system: HubBeam
+    _M: Any
+    _K: Any
+    _G: Any
+    _C: Any
+    _n_app_dofs: int
+
+    def _build(self, coupling: Any, Mqq: Any, Kqq: Any, Gq: Any, Mbeam: Any) -> None:
+        """Assemble M, K, G and C from one appendage's blocks (beam DOFs only).
+
+        ``coupling`` is the row M_θq of one appendage, ``Mqq``/``Kqq``/``Mbeam`` its mass
+        (with the tip body), stiffness and beam-only mass, ``Gq`` its strain matrix
+        (K = GᵀG). With n appendages each block is repeated and every one couples to the hub.
+        """
+        p = self.system
+        N = p.appendages
+        m = int(Kqq.shape[0])
+        self._n_app_dofs = m
+        row = sp.csr_matrix(np.tile(np.asarray(coupling, dtype=float), N)[None, :])
+        blocks_m = sp.block_diag([sp.csr_matrix(Mqq)] * N, format="csr")
+        blocks_k = sp.block_diag([sp.csr_matrix(Kqq)] * N, format="csr")
+        blocks_b = sp.block_diag([sp.csr_matrix(Mbeam)] * N, format="csr")
+        hub = sp.csr_matrix([[p.total_inertia]])
+        self._M = sp.bmat([[hub, row], [row.T, blocks_m]], format="csr")
+        zero1 = sp.csr_matrix((1, 1))
+        self._K = sp.block_diag([zero1, blocks_k], format="csr")
+        Gb = sp.block_diag([sp.csr_matrix(Gq)] * N, format="csr")
+        self._G = sp.hstack([sp.csr_matrix((Gb.shape[0], 1)), Gb], format="csr")
+        ch = sp.csr_matrix([[p.hub_viscous]])
+        self._C = (
+            p.kelvin_voigt * self._K
+            + (p.beam_viscous / p.linear_density) * sp.block_diag([zero1, blocks_b], format="csr")
+            + sp.block_diag([ch, sp.csr_matrix((N * m, N * m))], format="csr")
+        )
 
     @property
     @abstractmethod
@@ -55,9 +97,22 @@ class DiscreteModel(Model):
     def stiffness_matrix(self) -> FArray | sp.csr_matrix:
         """Stiffness matrix, hub angle first."""
 
+    @property
+    def damping_matrix(self) -> sp.csr_matrix:
+        """Damping matrix ``C = τK + (c/ρ)·M_beam + c_h e_θ e_θᵀ``, hub angle first."""
+        return sp.csr_matrix(self._C)
+
     @abstractmethod
+    def appendage_output(self, kind: str, x: FArray) -> FArray:
+        """Rows mapping [θ, one appendage's DOFs] to ȳ, ȳ', EI w'' or EI w''' at x."""
+
     def output_matrix(self, kind: str, x: FArray) -> FArray:
-        """Rows mapping the DOFs to ȳ, ȳ', EI w'' or EI w''' at positions x; (len(x), ndof)."""
+        """Rows mapping the DOFs to ȳ, ȳ', EI w'' or EI w''' on appendage 1; (len(x), ndof)."""
+        rows = self.appendage_output(kind, x)
+        extra = (self.system.appendages - 1) * self._n_app_dofs
+        if extra == 0:
+            return rows
+        return np.hstack([rows, np.zeros((rows.shape[0], extra))])
 
     @property
     def ndof(self) -> int:
@@ -160,14 +215,130 @@ class DiscreteModel(Model):
         return ModalModel(self.system, omega, flex[0], values, 1.0 / rigid[0] ** 2, name=self.name)
 
     def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
+        if self.system.is_damped:
+            sa = np.asarray(s, dtype=complex)
+            rows = np.zeros((1, self.ndof))
+            rows[0, 0] = 1.0
+            return self._damped_eval(sa.reshape(-1), rows, np.zeros(sa.size, int), True).reshape(
+                sa.shape
+            )
         if self.ndof > DENSE_LIMIT:
             return self._solve(s, None, "hub_angle")
         return self.modal.hub_angle(s)
 
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        if self.system.is_damped:
+            sa = np.asarray(s, dtype=complex)
+            xa = check_x(self.system, x)
+            shape = np.broadcast_shapes(sa.shape, xa.shape)
+            sb = np.broadcast_to(sa, shape).reshape(-1)
+            xb = np.broadcast_to(xa, shape).reshape(-1)
+            ux, inv = np.unique(xb, return_inverse=True)
+            rows = self.output_matrix(kind, ux)
+            return self._damped_eval(sb, rows, inv.reshape(-1), False).reshape(shape)
         if self.ndof > DENSE_LIMIT:
             return self._solve(s, x, kind)
         return self.modal.field(kind, s, x)
+
+    # ------------------------------------------------------------------ damped form
+    @cached_property
+    def _first_order(self) -> dict[str, Any]:
+        """The damped model in modal coordinates, diagonalised once (first-order form).
+
+        With the undamped mass-normalised modes Φ (rigid mode first), ``η̈ + Φᵀ C Φ η̇ + Ω² η
+        = Φᵀ e_θ u``. Without hub friction the rigid mode is untouched by C (Kelvin–Voigt
+        acts on strain, the viscous load on relative motion), so it stays ``1/(J s²)`` and
+        the flexible block alone is diagonalised: ``A = [[0, I], [−Ω², −C_m]] = V Λ V⁻¹``.
+        With hub friction the rigid mode joins the block (one eigenvalue exactly 0).
+        """
+        if self.ndof > DENSE_LIMIT:
+            raise ValueError(
+                f"the damped model needs a dense eigen-solution; this model has {self.ndof} "
+                f"DOFs (at most {DENSE_LIMIT}): use a smaller model"
+            )
+        vals, vecs = self._eig
+        C = self._C.toarray() if sp.issparse(self._C) else np.asarray(self._C)
+        apart = self.system.hub_viscous == 0
+        idx = np.arange(1 if apart else 0, self.ndof)
+        phi = vecs[:, idx]
+        cm = phi.T @ C @ phi
+        m = idx.size
+        A = np.zeros((2 * m, 2 * m))
+        A[:m, m:] = np.eye(m)
+        A[m:, :m] = -np.diag(np.maximum(vals[idx], 0.0))
+        A[m:, m:] = -cm
+        if not apart:
+            A[m:, 0] = 0.0  # the rigid mode has no stiffness: K φ₀ = 0 exactly
+        lam, V = sla.eig(A)
+        if not apart:
+            lam[np.argmin(np.abs(lam))] = 0.0
+        b = np.concatenate([np.zeros(m), phi[0]])
+        wb = sla.solve(V, b)
+        return {
+            "lam": lam,
+            "disp": phi @ V[:m],  # DOFs of each eigenvector's displacement part (ndof, 2m)
+            "wb": wb,
+            "rigid": 1.0 / vecs[0, 0] ** 2 if apart else None,
+            "A": A,
+            "phi": phi,
+            "vecs": vecs,
+        }
+
+    def _damped_eval(
+        self, s: NDArray[np.complex128], rows: FArray, which: NDArray[np.intp], hub: bool
+    ) -> NDArray[np.complex128]:
+        """Σ_k R_k/(s − λ_k) (+ 1/(J s²) for the hub) for each s with output row rows[which]."""
+        fo = self._first_order
+        res = (rows @ fo["disp"]) * fo["wb"][None, :]  # (rows, 2m)
+        out = np.empty(s.shape, dtype=complex)
+        for i in range(0, s.size, 2048):
+            sl = slice(i, i + 2048)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                terms = res[which[sl]] / (s[sl, None] - fo["lam"][None, :])
+                v = terms.sum(axis=1)
+                if hub and fo["rigid"] is not None:
+                    v = v + inverse_square(s[sl]) / fo["rigid"]
+            out[sl] = v
+        bad = ~np.isfinite(out)
+        out[bad] = complex(np.inf, 0.0)
+        return np.where(s.imag == 0, out.real + 0j, out)
+
+    def poles(self, n: int = 10, hub: Hub = "free") -> NDArray[np.complex128]:
+        """The first ``n`` poles (closed upper half-plane, by |s|; rigid pole(s) left out).
+
+        Undamped: ``iω_k``. Damped: eigenvalues of ``[[0, I], [−K, −C]]`` against
+        ``[[I, 0], [0, M]]`` (the quadratic eigenproblem ``(s²M + sC + K)φ = 0``), with the
+        hub DOF removed for ``hub="clamped"``.
+
+        Parameters
+        ----------
+        n
+            How many (≥ 1).
+        hub
+            ``"free"`` or ``"clamped"``.
+        """
+        hub = check_hub(hub)
+        n = check_count(n)
+        if not self.system.is_damped:
+            return super().poles(n, hub)
+        keep = slice(0, None) if hub == "free" else slice(1, None)
+        M = _dense(self.mass_matrix)[keep, keep]
+        K = _dense(self.stiffness_matrix)[keep, keep]
+        C = _dense(self._C)[keep, keep]
+        k = M.shape[0]
+        A = np.block([[np.zeros((k, k)), np.eye(k)], [-K, -C]])
+        B = np.block([[np.eye(k), np.zeros((k, k))], [np.zeros((k, k)), M]])
+        lam = sla.eigvals(A, B)
+        lam = lam[np.isfinite(lam)]
+        scale = self.system.frequency_scale
+        lam = lam[np.abs(lam) > 1e-6 * scale]  # the rigid double zero
+        upper = lam[(lam.imag > 1e-9 * np.abs(lam))]
+        real = np.sort(lam[np.abs(lam.imag) <= 1e-9 * np.abs(lam)].real).astype(complex)
+        allp = np.concatenate([upper, real])
+        allp = allp[np.argsort(np.abs(allp), kind="stable")]
+        if allp.size < n:
+            raise ValueError(f"n = {n} is out of range: this model has {allp.size} poles")
+        return allp[:n]
 
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
         """Sparse solve of (K + s²M) q = e_θ per point, in square-root form.
@@ -270,3 +441,7 @@ class DiscreteModel(Model):
             Flexible modes kept; ``None`` keeps every mode of the model (``ndof − 1``).
         """
         return self.modal.state_space(outputs, check_damping(damping), n_modes)
+
+
+def _dense(a: Any) -> FArray:
+    return np.asarray(a.toarray() if sp.issparse(a) else a, dtype=float)

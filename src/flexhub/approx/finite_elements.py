@@ -9,9 +9,10 @@ nodal values: the stiffness never sees it, so K applied to a rigid rotation is e
 instead of a cancellation of eps·EI/h³ that would spoil the low modes of fine meshes.
 
 The hub inertia, beam and tip (mass m at x = L, rotary inertia I_tip) enter the mass matrix
-through the kinetic energy of Eq. 3. K is banded (it does not involve θ); M is banded plus a
-full first row and column (arrowhead), because the rigid rotation carries inertia at every
-node. Both are assembled sparse.
+through the kinetic energy of Eq. 3. Several appendages repeat the beam's DOFs, one block each,
+all coupled to the hub (:meth:`DiscreteModel._build`). K is banded (it does not involve θ);
+M is banded plus a full first row and column (arrowhead), because the rigid rotation carries
+inertia at every node. Both are assembled sparse.
 """
 
 from __future__ import annotations
@@ -142,31 +143,16 @@ class FiniteElementModel(DiscreteModel):
         # tip body on the last node: T_tip = ½m(ȳ̇(L) + (r+L)θ̇)² + ½I_tip(ȳ̇'(L) + θ̇)²
         coupling[n - 2] += p.tip_mass * (p.hub_radius + p.length)
         coupling[n - 1] += p.tip_inertia
-        rows += [
-            np.array([n - 2, n - 1]),
-            np.zeros(n - 1, dtype=np.int64),
-            np.arange(1, n),
-            np.array([0]),
-        ]
-        cols += [
-            np.array([n - 2, n - 1]),
-            np.arange(1, n),
-            np.zeros(n - 1, dtype=np.int64),
-            np.array([0]),
-        ]
-        mv += [
-            np.array([p.tip_mass, p.tip_inertia]),
-            coupling[1:],
-            coupling[1:],
-            np.array([p.total_inertia]),
-        ]
-        r_k, c_k = np.concatenate(rows[:E]), np.concatenate(cols[:E])
-        self._K = sp.csr_matrix((np.concatenate(kv), (r_k, c_k)), shape=(n, n))
-        self._M = sp.csr_matrix(
-            (np.concatenate(mv), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        r_k, c_k = np.concatenate(rows) - 1, np.concatenate(cols) - 1
+        shape = (n - 1, n - 1)
+        K = sp.csr_matrix((np.concatenate(kv), (r_k, c_k)), shape=shape)
+        Mb = sp.csr_matrix((np.concatenate(mv), (r_k, c_k)), shape=shape)
+        tip = sp.csr_matrix(
+            ([p.tip_mass, p.tip_inertia], ([n - 3, n - 2], [n - 3, n - 2])), shape=shape
         )
+        self._build(coupling[1:], Mb + tip, K, self._strain_one(), Mb)
 
-    def strain_matrix(self) -> sp.csr_matrix:
+    def _strain_one(self) -> sp.csr_matrix:
         """√(EI h/2) ȳ''(ξ_g) at the two Gauss points of each element (exact for cubics)."""
         p = self.system
         E = self.n_elements
@@ -177,19 +163,22 @@ class FiniteElementModel(DiscreteModel):
             for e in range(E):
                 dofs, live = self._dofs(e)
                 rows += [2 * e + k] * int(live.sum())
-                cols += list(dofs[live])
+                cols += list(dofs[live] - 1)
                 vals += list(b[live])
-        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * E, 2 * E + 1))
+        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * E, 2 * E))
+
+    def strain_matrix(self) -> sp.csr_matrix:
+        return sp.csr_matrix(self._G)
 
     @property
     def mass_matrix(self) -> sp.csr_matrix:
-        return self._M
+        return sp.csr_matrix(self._M)
 
     @property
     def stiffness_matrix(self) -> sp.csr_matrix:
-        return self._K
+        return sp.csr_matrix(self._K)
 
-    def output_matrix(self, kind: str, x: FArray) -> FArray:
+    def appendage_output(self, kind: str, x: FArray) -> FArray:
         p = self.system
         x = np.asarray(x, dtype=float).reshape(-1)
         E = self.n_elements

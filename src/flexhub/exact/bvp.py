@@ -55,6 +55,15 @@ class ExpBasis:
         """Normalised ``order``-th derivative of each function at x̂; shape (N, X, 4)."""
         return exp_values(self.lam[:, None], xhat[None, :], order)
 
+    def moment_integrals(self, rhat: float) -> Array:
+        """``∫₀¹ (r̂ + x̂) φ_j dx̂`` for each function, shape (N, 4); bounded (φ = e^{a + bx̂})."""
+        lam = self.lam[:, None]
+        zero = np.zeros_like(lam)
+        a = np.concatenate([zero, -lam, zero, 1j * lam], axis=1)
+        b = np.concatenate([-lam, lam, 1j * lam, -1j * lam], axis=1)
+        e0, e1 = np.exp(a), np.exp(a + b)
+        return rhat * (e1 - e0) / b + (e1 * (b - 1.0) + e0) / b**2
+
     def gram(self) -> Array:
         """``G[i, j] = ∫₀¹ φ_i φ_j dx̂`` in closed form (no conjugation), shape (N, 4, 4).
 
@@ -127,25 +136,27 @@ def system_matrix(
     basis: Basis,
     mu: Array,
     dims: tuple[float, float, float, float],
-    damped: tuple[Array, Array, Array, Array] | None = None,
+    damped: tuple[Array, ...] | None = None,
 ) -> Array:
     """The 5×5 matrix of the boundary-value problem, rows scaled to unit max-norm.
 
     Row 5 (the hub) has right-hand side ``1/d⁴`` for a unit normalised torque ``ũ = uL/EI``;
     :func:`rhs` gives it with the same scaling.
 
-    ``damped = (κ, a, b, μh)`` per point gives the damped problem of
+    ``damped = (κ, a, b, μh, ν)`` per point gives the damped problem of
     :mod:`flexhub.exact.damped` in its variable ``w = ȳ + κ(r + x)θ``: root conditions
     ``w(0) = κrθ, w'(0) = κθ``, tip loads ``a = m̂·g``, ``b = ĵ·g`` acting on the absolute
-    tip motion ``w + (1 − κ)(r + x)θ``, hub term ``μh``. Undamped: κ = 1, a = m̂μ, b = ĵμ,
-    μh = ĥμ.
+    tip motion ``w + (1 − κ)(r + x)θ``, hub term ``μh`` and the reaction of the viscous
+    load on the hub, ``−ν∫(r̂ + x̂)ȳ dx̂``. Undamped: κ = 1, a = m̂μ, b = ĵμ, μh = ĥμ, ν = 0.
+    Only the exponential basis supports ν ≠ 0.
     """
     rhat, mhat, jhat, hhat = dims
+    nu = None
     if damped is None:
         one = np.ones_like(mu)
         kappa, a, b, muh = one, mhat * mu, jhat * mu, hhat * mu
     else:
-        kappa, a, b, muh = damped
+        kappa, a, b, muh, nu = damped
     d = basis.d
     d0, d1 = basis.at_ends()
     n = mu.shape[0]
@@ -161,6 +172,12 @@ def system_matrix(
     if damped is not None:
         A[:, 2, 4] = (1.0 - kappa) * a * (rhat + 1.0) / d**3
         A[:, 3, 4] = -(1.0 - kappa) * b / d**2
+    if nu is not None and np.any(nu != 0):
+        if not isinstance(basis, ExpBasis):
+            raise ValueError("the viscous hub reaction needs the exponential basis")
+        A[:, 4, :4] -= (nu / d**4)[:, None] * basis.moment_integrals(rhat)
+        ir = ((rhat + 1.0) ** 3 - rhat**3) / 3.0
+        A[:, 4, 4] += nu * kappa * ir / d**4
     return A
 
 
@@ -168,7 +185,7 @@ def solve(
     basis: Basis,
     mu: Array,
     dims: tuple[float, float, float, float],
-    damped: tuple[Array, Array, Array, Array] | None = None,
+    damped: tuple[Array, ...] | None = None,
 ) -> Array:
     """Coefficients and θ (last entry) for a unit normalised torque; shape (N, 5)."""
     A = system_matrix(basis, mu, dims, damped)

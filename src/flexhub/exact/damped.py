@@ -64,13 +64,14 @@ class DampedPoint:
     b: NDArray[Any]
     muh: NDArray[Any]
     kappa: NDArray[Any]
+    nu: NDArray[Any]
     flip: NDArray[np.bool_]
 
     def select(self, mask: NDArray[np.bool_]) -> DampedPoint:
         return DampedPoint(*(getattr(self, f)[mask] for f in _FIELDS))
 
 
-_FIELDS = ("shat", "e", "mu", "g", "a", "b", "muh", "kappa", "flip")
+_FIELDS = ("shat", "e", "mu", "g", "a", "b", "muh", "kappa", "nu", "flip")
 
 
 class Damping:
@@ -109,49 +110,65 @@ class Damping:
             _, m, j, h = self.dims
             muh = h * g - self.ch * sh / e
             kappa = sh / (sh + self.c) if self.c > 0 else np.ones_like(sh)
-        return DampedPoint(sh, e, mu, g, m * g, j * g, muh, kappa, flip)
+            nu = self.c * sh / e
+        return DampedPoint(sh, e, mu, g, m * g, j * g, muh, kappa, nu, flip)
 
     # ------------------------------------------------------------------ characteristic
     def small(self, p: DampedPoint) -> tuple[Array, ...]:
-        """Series branch: ``det, NC, ND, D̂`` with Δ_c = −2 det and Δ_f = −2 D̂."""
+        """Series branch, in ȳ itself: ``det₂, N_C, N_D, det₃`` (Δ_c = −2det₂, Δ_f = −2det₃).
+
+        ``ȳ = C X₂ + D X₃ + θ g (r̂X₄ + X₅)`` with ``X_j = x̂ʲ f_j(μx̂⁴)`` (f₄ = h₀, f₅ = h₁):
+        ``X₄'''' = μX₄ + 1`` and ``X₅'''' = μX₅ + x̂``, so the last term is the particular
+        solution of ``ȳ'''' = μȳ + g(r̂ + x̂)θ``, entire in μ and g. Rows: tip shear, tip
+        moment, hub (with the viscous load's reaction ``−ν∫(r̂ + x̂)ȳ``). Then
+        ``θ = det₂/det₃``, ``C = N_C/det₃``, ``D = N_D/det₃`` per unit ũ.
+        """
         r = self.dims[0]
         mu, g, a, b = p.mu, p.g, p.a, p.b
         f0, f1, f2, f3 = krylov(mu)
-        h0, h1 = krylov_h(mu)
+        h0, h1, h2, h3 = krylov_h(mu, 4)
         m11 = mu * f3 + a * f2
         m12 = f0 + a * f3
         m21 = f0 - b * f1
         m22 = f1 - b * f2
-        r1 = -(g * (r * f1 + f2) + a * ((r + 1.0) + g * (r * h0 + h1)))
-        r2 = -(g * (r * f2 + f3) - b * (1.0 + g * (r * f3 + h0)))
+        t1 = g * (r * f1 + f2) + a * ((r + 1.0) + g * (r * h0 + h1))
+        t2 = g * (r * f2 + f3) - b * (1.0 + g * (r * f3 + h0))
+        # hub row r̂ȳ'''(0) − ȳ''(0) − μh θ − ν∫(r̂ + x̂)ȳ, ∫(r̂ + x̂)X_j = (r̂+1)f_{j+1} − f_{j+2}
+        i2 = (r + 1.0) * f3 - h0
+        i3 = (r + 1.0) * h0 - h1
+        i4 = (r + 1.0) * h1 - h2
+        i5 = (r + 1.0) * h2 - h3
+        nu = p.nu
+        hc = -1.0 - nu * i2
+        hd = r - nu * i3
+        ht = -p.muh - nu * g * (r * i4 + i5)
         det = m11 * m22 - m12 * m21
-        nc = r1 * m22 - m12 * r2
-        nd = m11 * r2 - r1 * m21
-        dhat = -p.muh * det + r * nd - nc
-        return det, nc, nd, dhat
+        nc = m12 * t2 - t1 * m22
+        nd = t1 * m21 - m11 * t2
+        det3 = hc * nc + hd * nd + ht * det
+        return det, nc, nd, det3
 
     def large(self, p: DampedPoint) -> tuple[Array, Array, Array]:
-        """Scaled branch: ``(Δ_c, Δ_f)·4e^{−λ}e^{iλ}`` and λ (canonical sector)."""
+        """Scaled branch: ``(Δ_c, Δ_f)·4e^{−λ}e^{iλ}`` and λ (canonical sector).
+
+        Δ_c from the product forms with m̂, ĵ → a/μ, b/μ. Δ_f from the determinant of the
+        5×5 problem in the bounded exponential basis (:func:`bvp.system_matrix`): the
+        Krylov-basis determinant is ``det(A_exp) λ¹⁰/det T`` with ``det T = −16i λ⁶ e^{−λ}
+        e^{iλ}`` (the rows of A_exp are normalised by λ^{0,1,3,2,4}; T holds the exponential
+        functions' Krylov coefficients, a Vandermonde matrix in 1, λ, λ², λ³), so
+        ``Δ_f·4e^{−λ}e^{iλ} = −2·4·det(A_exp)λ⁴/(−16i) = −(i/2) λ⁴ det(A_exp)``.
+        """
         r = self.dims[0]
         lam = np.sqrt(np.sqrt(p.mu))
-        mu = p.mu
-        mp, jp = p.a / mu, p.b / mu  # κ m̂, κ ĵ
-        dc, qa = characteristic_complex(lam, r, mp, jp, 0.0)
-        E, F = np.exp(-lam), np.exp(1j * lam)
-        ch, sh = 2.0 * (1.0 + E * E) * F, 2.0 * (1.0 - E * E) * F
-        c, s = 2.0 * E * (1.0 + F * F), 2j * E * (1.0 - F * F)
-        f0 = 0.5 * (ch + c)
-        f1 = (sh + s) / (2.0 * lam)
-        f2 = (ch - c) / (2.0 * lam**2)
-        f3 = (sh - s) / (2.0 * lam**3)
-        a, b = p.a, p.b
-        m11 = mu * f3 + a * f2
-        m12 = f0 + a * f3
-        m21 = f0 - b * f1
-        m22 = f1 - b * f2
-        qb = -2.0 * (b * (r * m11 + m12) + a * (r + 1.0) * (r * m21 + m22))
-        df = -p.muh * dc + p.kappa * qa + (1.0 - p.kappa) * qb
+        mp, jp = p.a / p.mu, p.b / p.mu  # κ m̂, κ ĵ
+        dc, _ = characteristic_complex(lam, r, mp, jp, 0.0)
+        A = bvp.system_matrix(bvp.ExpBasis(lam), p.mu, self.dims, self.coefficients(p))
+        df = -0.5j * lam**4 * np.linalg.det(A)
         return dc, df, lam
+
+    def coefficients(self, p: DampedPoint) -> tuple[Array, ...]:
+        """The damped terms :func:`bvp.system_matrix` takes: ``(κ, a, b, μh, ν)``."""
+        return p.kappa, p.a, p.b, p.muh, p.nu
 
     def characteristic(self, s: Array) -> tuple[Array, Array, Array]:
         """``(d_c, d_f, ℓ)`` with ``Δ = d e^ℓ``, as :meth:`ExactModel.characteristic`."""
@@ -257,7 +274,7 @@ class Damping:
         self, p: DampedPoint, pos: NDArray[np.intp], x: NDArray[np.float64], order: int
     ) -> Array:
         lam = np.sqrt(np.sqrt(p.mu))
-        coef = bvp.solve(bvp.ExpBasis(lam), p.mu, self.dims, (p.kappa, p.a, p.b, p.muh))
+        coef = bvp.solve(bvp.ExpBasis(lam), p.mu, self.dims, self.coefficients(p))
         lp = lam[pos]
         w = np.einsum("pj,pj->p", bvp.exp_values(lp, x, order), coef[pos, :4])
         if order:

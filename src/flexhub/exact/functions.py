@@ -65,9 +65,9 @@ def krylov(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], 
     )
 
 
-def krylov_h(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
-    """``h_0 = (f_0 − 1)/μ`` and ``h_1 = (f_1 − 1)/μ``, without cancellation."""
-    return _horner(_HCOEF[0], mu), _horner(_HCOEF[1], mu)
+def krylov_h(mu: NDArray[Any], count: int = 2) -> tuple[NDArray[Any], ...]:
+    """``h_j = (f_j − 1/j!)/μ = f_{j+4}`` for j < count (2 or 4), without cancellation."""
+    return tuple(_horner(_HCOEF[j], mu) for j in range(count))
 
 
 def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:

@@ -634,7 +634,8 @@ class ExactModel(Model):
         m0 = (1 if one.hub_viscous > 0 else 2) if hub == "free" else 0
         limit = 1.0 / one.kelvin_voigt if one.kelvin_voigt > 0 else np.inf
         last = ""
-        for extra in (max(8, n // 4), max(24, n)):
+        found = np.zeros(0, dtype=complex)
+        for attempt, extra in enumerate((max(8, n // 4), max(16, n // 2), max(32, n))):
             w = self._wref * self._lambdas(n + extra, hub) ** 2
             if np.sum(w < limit) < n:
                 raise ValueError(
@@ -642,13 +643,18 @@ class ExactModel(Model):
                     f"{limit:.6g} rad/s (kelvin_voigt = {one.kelvin_voigt:g} s), where the "
                     "overdamped poles of the high modes accumulate; ask for fewer"
                 )
-            b = one.kelvin_voigt * w**2 + one.beam_viscous / one.linear_density
-            disc = np.sqrt((0.25 * b * b - w * w).astype(complex))
-            guesses = [-0.5 * b + disc, -0.5 * b - disc]
-            if hub == "free" and one.hub_viscous > 0:
-                guesses.append(np.array([-one.hub_viscous / one.total_inertia], dtype=complex))
-            roots = polish(logf, np.concatenate(guesses), self._wref)
-            roots = roots[np.abs(roots) < limit]
+            if attempt == 0:
+                # each mode alone: s² + (τω² + c/ρ)s + ω² (exact for Kelvin–Voigt alone)
+                b = one.kelvin_voigt * w**2 + one.beam_viscous / one.linear_density
+                disc = np.sqrt((0.25 * b * b - w * w).astype(complex))
+                guesses = np.concatenate([-0.5 * b + disc, -0.5 * b - disc])
+                if hub == "free" and one.hub_viscous > 0:
+                    rigid = -one.hub_viscous / one.total_inertia
+                    guesses = np.concatenate([guesses, [complex(rigid)]])
+            else:
+                guesses = _galerkin_poles(self._one, n + extra, hub)
+            found = polish(logf, np.concatenate([found, guesses]), self._wref)
+            roots = found[np.abs(found) < limit]
             try:
                 inside, (radius, count) = certify_disk(logf, roots, n + m0, m0, limit)
             except CertificationError as err:
@@ -794,6 +800,39 @@ def _scaled(z: Array, k: float) -> Array:
 def _real_on_axes(g: Array, mu: Array) -> Array:
     """On real μ (s real or on the jω axis) the exact answer is real: drop rounding noise."""
     return np.where(mu.imag == 0, g.real + 0j, g)
+
+
+def _galerkin_poles(system: HubBeam, n: int, hub: Hub) -> CArray:
+    """Candidate damped poles: the damping projected on the first n exact undamped modes.
+
+    ``η̈ + C_m η̇ + Ω² η = 0`` with ``C_m = τΩ² + c∫ȳ_iȳ_j dx + c_h θ_iθ_j`` (the rigid mode
+    included for a free hub), from Gauss–Legendre quadrature of the exact mode shapes; the
+    eigenvalues of its first-order form start the polishing when the one-mode guesses do
+    not suffice (heavy or non-proportional damping). Only a guess: the certificate decides.
+    """
+    undamped = ExactModel(system.undamped())
+    xg, wg = np.polynomial.legendre.leggauss(4 * n + 40)
+    L = system.length
+    x = 0.5 * L * (xg + 1.0)
+    wq = 0.5 * L * wg
+    shapes = undamped.mode_shapes(n, x, hub)
+    y, th, om = shapes.deflection, shapes.hub_angle, shapes.omega
+    if hub == "free":
+        y = np.vstack([np.zeros((1, x.size)), y])
+        th = np.concatenate([[1.0 / np.sqrt(system.total_inertia)], th])
+        om = np.concatenate([[0.0], om])
+    cm = (
+        system.kelvin_voigt * np.diag(om**2)
+        + system.beam_viscous * (y * wq) @ y.T
+        + system.hub_viscous * np.outer(th, th)
+    )
+    k = om.size
+    A = np.zeros((2 * k, 2 * k))
+    A[:k, k:] = np.eye(k)
+    A[k:, :k] = -np.diag(om**2)
+    A[k:, k:] = -cm
+    ev = np.linalg.eigvals(A)
+    return np.asarray(ev[np.abs(ev) > 1e-9 * system.frequency_scale], dtype=complex)
 
 
 def _union_shapes(

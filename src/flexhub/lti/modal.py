@@ -151,6 +151,22 @@ class ModalModel(Model):
         k = self.omega.size if n is None else check_count(n, available=self.omega.size)
         return self.omega[:k].copy()
 
+    def poles(self, n: int = 10, hub: Hub = "free") -> NDArray[np.complex128]:
+        """The first ``n`` flexible poles ``−ζω + iω√(1 − ζ²)`` it holds (ζ < 1), rad/s.
+
+        Parameters
+        ----------
+        n
+            How many (≥ 1).
+        hub
+            ``"free"`` only.
+        """
+        self._free_only(hub)
+        k = check_count(n, available=self.omega.size)
+        z = np.broadcast_to(np.asarray(self.damping, dtype=float), self.omega.shape)[:k]
+        w = self.omega[:k]
+        return np.asarray(-z * w + 1j * w * np.sqrt(np.maximum(1.0 - z * z, 0.0)), complex)
+
     def mode_shapes(self, n: int, x: ArrayLike, hub: Hub = "free") -> ModeShapes:
         """The first ``n`` mass-normalised modes it holds, at positions ``x``."""
         self._free_only(hub)
@@ -164,6 +180,7 @@ class ModalModel(Model):
             self._values("deflection", xa)[:n],
             self._values("slope", xa)[:n],
             self._values("bending_moment", xa)[:n] / ei,
+            self.family[:n],
         )
 
     def output_row(self, output: str | Output) -> tuple[NDArray[np.float64], float]:
