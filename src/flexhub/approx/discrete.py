@@ -440,7 +440,50 @@ class DiscreteModel(Model):
         n_modes
             Flexible modes kept; ``None`` keeps every mode of the model (``ndof − 1``).
         """
+        if self.system.is_damped:
+            if check_damping(damping) > 0:
+                raise ValueError(
+                    "damping > 0 on a damped system: its own damping matrix is used; pass damping=0"
+                )
+            return self._damped_state_space(outputs, n_modes)
         return self.modal.state_space(outputs, check_damping(damping), n_modes)
+
+    def _damped_state_space(
+        self, outputs: tuple[str | Output, ...], n_modes: int | None
+    ) -> StateSpaceModel:
+        """States: modal displacements η (rigid first) and rates; C_m = ΦᵀCΦ, not diagonal."""
+        vals, vecs = self._eig
+        k = self.ndof - 1 if n_modes is None else check_count(n_modes, "n_modes", self.ndof - 1)
+        n = k + 1
+        phi = vecs[:, :n]
+        C = _dense(self._C)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -np.diag(np.concatenate([[0.0], np.maximum(vals[1:n], 0.0)]))
+        A[n:, n:] = -(phi.T @ C @ phi)
+        B = np.concatenate([np.zeros(n), phi[0]])[:, None]
+        outs = [Output.parse(o, self.system) for o in outputs]
+        if not outs:
+            raise ValueError("outputs must name at least one output")
+        Cm = np.zeros((len(outs), 2 * n))
+        for i, o in enumerate(outs):
+            if o.kind == "hub_angle":
+                row = phi[0]
+            else:
+                row = self.output_matrix(o.kind, np.array([o.x], dtype=float))[0] @ phi
+            Cm[i, n:] = row if o.rate else 0.0
+            Cm[i, :n] = 0.0 if o.rate else row
+        states = tuple(f"q{j}" for j in range(n)) + tuple(f"q{j}_dot" for j in range(n))
+        return StateSpaceModel(
+            A,
+            B,
+            Cm,
+            np.zeros((len(outs), 1)),
+            ("u",),
+            tuple(o.spec for o in outs),
+            states,
+            tuple(o.units for o in outs),
+        )
 
 
 def _dense(a: Any) -> FArray:

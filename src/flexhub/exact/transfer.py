@@ -533,7 +533,7 @@ class ExactModel(Model):
         return mm
 
     # ------------------------------------------------------------------ damped poles
-    def poles(self, n: int = 10, hub: Hub = "free") -> CArray:
+    def poles(self, n: int = 10, hub: Hub = "free", family: str | None = None) -> CArray:
         """The first ``n`` poles in the closed upper half-plane, by |s|, certified complete.
 
         Parameters
@@ -543,6 +543,9 @@ class ExactModel(Model):
             its partner ``≈ −c_h/J`` on the negative real axis is a pole like any other.
         hub
             ``"free"`` (poles of θ/u) or ``"clamped"`` (the hub held still).
+        family
+            ``None`` (every mode), ``"coupled"`` (the modes that move the hub: the poles of
+            θ/u) or ``"hub-still"`` (several appendages, root moments cancelling); free hub.
 
         Returns
         -------
@@ -568,12 +571,56 @@ class ExactModel(Model):
         True
         """
         n, hub = check_count(n), check_hub(hub)
+        if family not in (None, "coupled", "hub-still"):
+            raise ValueError(f"family must be None, 'coupled' or 'hub-still', got {family!r}")
+        if family is not None:
+            if hub != "free":
+                raise ValueError("family is for the free hub; the clamped hub has one family")
+            if family == "coupled":
+                if self._damping is None:
+                    return np.asarray(1j * self._wref * self._lambdas(n, "free") ** 2, complex)
+                return self._damped_poles(n, "free")[0]
+            if self._n == 1:
+                raise ValueError("family='hub-still' needs appendages > 1")
+            per = self.poles(-(-n // (self._n - 1)), "clamped")[:: self._n]
+            return np.repeat(per, self._n - 1)[:n]
         if self._damping is None:
             return np.asarray(1j * self._frequencies(n, hub)[0], dtype=complex)
         if hub == "free":
             return self._family_poles(n)
         clamped = self._damped_poles(-(-n // self._n), "clamped")[0]
         return np.repeat(clamped, self._n)[:n]
+
+    def hub_still_poles(self, radius: float) -> CArray:
+        """The hub-still family's poles with |s| < radius (``appendages − 1`` times each).
+
+        These are the clamped-hub poles of one appendage (damped where the system is); a hub
+        torque does not excite them and the hub angle does not see them. Empty for one
+        appendage.
+
+        Parameters
+        ----------
+        radius
+            rad/s, > 0.
+        """
+        if self._n == 1:
+            return np.zeros(0, dtype=complex)
+        tau = self._one.kelvin_voigt
+        avail = 1 << 30
+        if tau > 0:  # clamped modes below 1/τ, where the Kelvin–Voigt poles accumulate
+            lam = np.sqrt(np.array([(1.0 - 1e-9) / tau]) / self._wref)
+            avail = max(1, int(count_below(self._dims, lam, "clamped")[0]))
+        k = 8
+        while True:
+            k = min(k, avail)
+            if self._damping is None:
+                per = 1j * self._wref * self._lambdas(k, "clamped") ** 2
+            else:
+                per = self._damped_poles(k, "clamped")[0]
+            if np.abs(per[-1]) >= radius or k >= avail:
+                break
+            k *= 2
+        return np.repeat(per[np.abs(per) < radius], self._n - 1)
 
     def pole_table(self, n: int = 10, hub: Hub = "free") -> PoleTable:
         """:meth:`poles` with natural frequencies |s|, damping ratios and damped frequencies.

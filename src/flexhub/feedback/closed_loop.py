@@ -524,7 +524,10 @@ class ExactClosedLoop(ClosedLoop):
 
     def _modal_guesses(self, n: int) -> CArray:
         """Eigenvalues of the loop closed on ``n`` exact modes (no static correction)."""
-        mm = self.model.modal_model(n)
+        try:
+            mm = self.model.modal_model(n)
+        except ValueError:  # a damped plant a modal model cannot carry: undamped modes
+            mm = self.model.modal_model(n, damping=0.0)
         return MatrixClosedLoop(mm, self.controller, self.sensors, self.channels)._eigenvalues
 
     def _polish(self, guesses: CArray) -> CArray:
@@ -590,8 +593,9 @@ class ExactClosedLoop(ClosedLoop):
         m0 = self._origin_order()
         extra = max(8, n // 4)
         ex = self.model
-        wf = ex.natural_frequencies(n + extra)
-        cands = np.concatenate([1j * wf, self._rigid_guesses(), self.controller.poles()])
+        # damped where the plant is, every family; below 1/τ with Kelvin–Voigt damping
+        open_loop = ex.poles(min(n + extra, self._available()), family="coupled")
+        cands = np.concatenate([open_loop, self._rigid_guesses(), self.controller.poles()])
         attempts = [cands]
         last_err = ""
         for attempt in range(3):
@@ -599,10 +603,17 @@ class ExactClosedLoop(ClosedLoop):
                 attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
             roots = self._polish(np.concatenate(attempts))
             try:
-                res = self._check(roots, n, m0)
+                inside, (radius, count) = self._check(roots, n, m0)
             except CertificationError as err:
                 last_err = str(err)
                 continue
+            # several appendages: the hub-still family is uncontrollable from the hub torque,
+            # so its (open-loop, certified) poles are closed-loop poles whatever the law
+            still = ex.hub_still_poles(radius)
+            if still.size:
+                inside = np.concatenate([inside, still])
+                inside = inside[np.argsort(np.abs(inside), kind="stable")]
+            res = (inside, (radius, count))
             self._cache[key] = res
             return res
         raise CertificationError(
@@ -610,7 +621,8 @@ class ExactClosedLoop(ClosedLoop):
         )
 
     def _check(self, roots: CArray, n: int, m0: int) -> tuple[CArray, tuple[float, Count]]:
-        return certify_disk(self.log_characteristic, roots, n, m0)
+        limit = 1.0 / self.model.system.kelvin_voigt if self.model.system.kelvin_voigt else np.inf
+        return certify_disk(self.log_characteristic, roots, n, m0, limit)
 
     # ------------------------------------------------------------------ stability
     def stability(self, radius: float | None = None) -> Stability:
@@ -621,7 +633,7 @@ class ExactClosedLoop(ClosedLoop):
         radius
             rad/s; default: past the first 40 closed-loop poles.
         """
-        n = 40
+        n = min(40, self._available())
         poles, (R, _) = self._certified(n)
         while radius is not None and R < radius:
             n *= 2
@@ -633,6 +645,14 @@ class ExactClosedLoop(ClosedLoop):
         proven, why = self._tail_argument()
         return Stability(rhp == 0 and proven, rhp, marginal, R, why, proven, poles)
 
+    def _available(self) -> int:
+        """How many open-loop modes lie below |s| = 1/τ (where Kelvin–Voigt poles pile up)."""
+        tau = self.model.system.kelvin_voigt
+        if tau == 0:
+            return 1 << 30
+        one = ExactModel(self.model.system.one_appendage())  # the coupled family's count
+        return max(1, int(one.mode_count((1.0 - 1e-9) / tau)))
+
     def _tail_argument(self) -> tuple[bool, str]:
         """Why no pole with |s| ≥ R has Re s ≥ 0, if a proof is at hand."""
         ctrl = self.controller
@@ -642,10 +662,17 @@ class ExactClosedLoop(ClosedLoop):
         kp = sum(g for g, ch in zip(gains, self.channels, strict=True) if not ch.rate)
         kd = sum(g for g, ch in zip(gains, self.channels, strict=True) if ch.rate)
         if collocated and static and kp >= 0 and kd > 0:
+            sysm = self.model.system
+            if sysm.appendages > 1 and sysm.kelvin_voigt == 0 and sysm.beam_viscous == 0:
+                return False, (
+                    f"the {sysm.appendages} appendages' hub-still family is uncontrollable "
+                    "from the hub torque and undamped: its poles stay on the imaginary axis, "
+                    "whatever the law (add structural damping to move them left)"
+                )
             return True, (
                 "passivity: hub angle and rate fed back with kp ≥ 0, kd > 0 make the energy "
-                "E = T + V + kp θ²/2 decrease as dE/dt = −kd θ̇², and every mode of one "
-                "appendage moves the hub, so no pole has Re s ≥ 0 at any |s|"
+                "E = T + V + kp θ²/2 decrease as dE/dt = −kd θ̇² − (structural dissipation), "
+                "and every undamped mode moves the hub, so no pole has Re s ≥ 0 at any |s|"
             )
         return False, (
             "not proven above the certified radius: for this loop the count holds for "

@@ -446,20 +446,21 @@ def certify_disk(
         The zeros inside, by modulus, and the certificate.
     """
     roots = roots[np.argsort(np.abs(roots), kind="stable")]
+    roots = roots[np.abs(roots) < max_radius]
     have = m0 + roots.size
-    if have <= n:
+    if have < n or (have == n and not np.isfinite(max_radius)):
         raise CertificationError(f"only {have} candidate zeros for n = {n}")
     allp = np.concatenate([np.zeros(m0, complex), roots])
     mods = np.abs(allp)
+    # the singularity bounds the disk: it acts as one more modulus past the candidates
+    ext = np.concatenate([mods, [max_radius]]) if np.isfinite(max_radius) else mods
     lo = max(n - 1, m0)
     best, radius = -1.0, 0.0
-    for j in range(lo, min(lo + 4, allp.size - 1)):
-        if mods[j] >= max_radius:
-            break
-        top = min(mods[j + 1], max_radius)
-        gap = (top - mods[j]) / top
+    for j in range(lo, min(lo + 4, ext.size - 1)):
+        top = ext[j + 1]
+        gap = (top - ext[j]) / top
         if gap > best:
-            best, radius = gap, 0.5 * (mods[j] + top)
+            best, radius = gap, 0.5 * (ext[j] + top)
     if best <= 1e-9:
         raise CertificationError("candidate zeros too close in modulus to place a contour")
     inside = allp[mods < radius]
