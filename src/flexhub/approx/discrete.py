@@ -22,10 +22,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel, inverse_square
+from ..lti.modal import ModalModel, inverse_square, output_names
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
-from ..lti.time_response import TimeResponse
+from ..lti.time_response import (
+    TimeResponse,
+    check_times,
+    pole_residue_response,
+)
 from ..model import (
     FieldKind,
     Hub,
@@ -421,7 +425,48 @@ class DiscreteModel(Model):
         outputs
             Output names.
         """
+        if self.system.is_damped:
+            return self._damped_response(t, torque, outputs)
         return self.modal.forced_response(t, torque, outputs)
+
+    def _damped_response(self, t: ArrayLike, torque: Profile, outputs: Any) -> TimeResponse:
+        """Pole–residue sum over the first-order form (exact per piece), rigid part apart."""
+        ta = check_times(t)
+        if not isinstance(torque, Profile):
+            raise ValueError(f"torque must be a flexhub profile, got {torque!r}")
+        items = (outputs,) if isinstance(outputs, str | Output) else tuple(outputs)
+        if "energy" in items:
+            raise ValueError("output 'energy' is for undamped models; ask for the fields instead")
+        names, outs = output_names(self.system, items)
+        fo = self._first_order
+        lam = fo["lam"]
+        rows = np.zeros((len(outs), self.ndof))
+        for j, o in enumerate(outs):
+            if o.kind == "hub_angle":
+                rows[j, 0] = 1.0
+            else:
+                rows[j] = self.output_matrix(o.kind, np.array([o.x], dtype=float))[0]
+        res = (rows @ fo["disp"]) * fo["wb"][None, :]
+        rate = np.array([o.rate for o in outs])
+        res = np.where(rate[:, None], res * lam[None, :], res)
+        y = pole_residue_response(lam, res, np.ones(lam.size), np.zeros(len(outs)), torque, ta)
+        if fo["rigid"] is not None:
+            rigid = ModalModel(self.system, [], [], _no_modes, fo["rigid"])
+            rr = rigid.forced_response(ta, torque, ("hub", "hub_rate"))
+            for j, o in enumerate(outs):
+                if o.kind == "hub_angle":
+                    y[j] += rr["hub_rate"] if o.rate else rr["hub"]
+        return TimeResponse(
+            ta,
+            {nm: y[j] for j, nm in enumerate(names)},
+            {
+                nm: o.units.replace(" per unit torque", "")
+                for nm, o in zip(names, outs, strict=True)
+            },
+            torque(ta),
+            self.name,
+            int(lam.size // 2),
+        )
 
     def state_space(
         self,
@@ -488,3 +533,7 @@ class DiscreteModel(Model):
 
 def _dense(a: Any) -> FArray:
     return np.asarray(a.toarray() if sp.issparse(a) else a, dtype=float)
+
+
+def _no_modes(kind: str, x: FArray) -> FArray:
+    return np.zeros((0, np.size(x)))

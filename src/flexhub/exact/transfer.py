@@ -43,7 +43,12 @@ from ..lti.modal import ModalModel, inverse_square, output_names, power_law_tail
 from ..lti.profiles import Profile
 from ..lti.roots import Certificate, CertificationError, PoleTable, certify_disk, polish
 from ..lti.statespace import StateSpaceModel
-from ..lti.time_response import TimeResponse, check_times, until_bounded
+from ..lti.time_response import (
+    TimeResponse,
+    check_times,
+    pole_residue_response,
+    until_bounded,
+)
 from ..model import (
     FieldKind,
     Hub,
@@ -771,6 +776,13 @@ class ExactModel(Model):
         names, outs = output_names(self.system, [o for o in items if o != "energy"] or ["hub"])
         tv = torque.total_variation()
         limit = check_count(max_modes, "max_modes")
+        if self._damping is not None:
+            if "energy" in items:
+                raise ValueError(
+                    "output 'energy' is for undamped models (a damped model's modal energy "
+                    "is not conserved between pieces); ask for the fields instead"
+                )
+            return self._damped_response(ta, torque, names, outs, tol, limit)
 
         def run(n: int) -> tuple[TimeResponse, dict[str, float], dict[str, float]]:
             mm = self.modal_model(n, static_correction=True)
@@ -785,6 +797,83 @@ class ExactModel(Model):
 
         resp, _, bounds = until_bounded(run, 32, limit, tol, "modes")
         return dataclasses.replace(resp, bound=bounds, model=self.name)
+
+    def _damped_response(
+        self,
+        ta: NDArray[np.float64],
+        torque: Profile,
+        names: tuple[str, ...],
+        outs: tuple[Output, ...],
+        tol: float,
+        limit: int,
+    ) -> TimeResponse:
+        """Residues at the certified damped poles, plus the Laurent part at s = 0.
+
+        ``G_o(s) = a₋₂/s² + a₋₁/s + D + Σ_k c_k/(s − p_k)`` (+ conjugates): c_k and the
+        Laurent coefficients by the trapezoidal rule on small circles (exact to rounding for
+        analytic integrands), D fixed so that the regular part at s = 0 is exact (the poles
+        left out then enter quasi-statically). Each term is integrated in closed form over
+        every piece of the profile; what the left-out poles add beyond their quasi-static
+        part is at most ``Σ_{k>n} |c_k/p_k| TV(u)`` (Re p ≤ 0), estimated from a power-law
+        fit. The count of poles doubles from 24 until that is below ``tol`` of each peak.
+        """
+        tau = self._one.kelvin_voigt
+        if tau > 0:  # coupled poles below 1/τ, where the Kelvin–Voigt poles accumulate
+            lam = np.sqrt(np.array([(1.0 - 1e-9) / tau]) / self._wref)
+            limit = min(limit, max(1, int(count_below(self._dims, lam, "free")[0])))
+        tv = torque.total_variation()
+        m = 64
+        ring = np.exp(2j * np.pi * (np.arange(m) + 0.5) / m)
+
+        def laurent(rho: float) -> NDArray[np.complex128]:
+            pts = rho * ring
+            out = np.empty((len(outs), 3), dtype=complex)
+            for j, o in enumerate(outs):
+                f = self.transfer(pts, o)
+                out[j] = [np.mean(f * pts**2), np.mean(f * pts), np.mean(f)]
+            return out
+
+        def run(n: int) -> tuple[NDArray[np.float64], dict[str, float], dict[str, float]]:
+            poles = self.poles(n, family="coupled")
+            allp = np.concatenate([poles, poles.conj(), [0.0]])
+            d = np.abs(poles[:, None] - allp[None, :])
+            d[d == 0] = np.inf
+            rho = 0.25 * d.min(axis=1)
+            pts = poles[:, None] + rho[:, None] * ring[None, :]
+            res = np.empty((len(outs), n), dtype=complex)
+            for j, o in enumerate(outs):
+                res[j] = np.mean(self.transfer(pts, o) * (pts - poles[:, None]), axis=1)
+            w = np.where(poles.imag > 0, 2.0, 1.0)
+            lc = laurent(0.25 * float(np.min(np.abs(poles))))
+            direct = lc[:, 2].real + np.real(res / poles[None, :]) @ w
+            y = pole_residue_response(poles, res, w, direct, torque, ta)
+            one = np.ones((1, 1), dtype=complex)
+            y += lc[:, 1].real[:, None] * pole_residue_response(
+                np.zeros(1, complex), one, np.ones(1), np.zeros(1), torque, ta
+            )
+            rigid = ModalModel(self.system, [], [], _no_modes, 1.0).forced_response(
+                ta, torque, ("hub",)
+            )["hub"]
+            y += lc[:, 0].real[:, None] * rigid[None, :]
+            bounds = {
+                nm: power_law_tail(np.abs(w * res[j] / poles)) * tv for j, nm in enumerate(names)
+            }
+            peaks = {nm: max(float(np.max(np.abs(y[j]))), 1e-300) for j, nm in enumerate(names)}
+            return y, bounds, peaks
+
+        y, n, bounds = until_bounded(run, min(24, limit), limit, tol, "poles")
+        return TimeResponse(
+            ta,
+            {nm: y[j] for j, nm in enumerate(names)},
+            {
+                nm: o.units.replace(" per unit torque", "")
+                for nm, o in zip(names, outs, strict=True)
+            },
+            torque(ta),
+            self.name,
+            n,
+            bounds,
+        )
 
     def state_space(
         self,
@@ -912,3 +1001,7 @@ def _union_shapes(
         np.array([r[4] for r in rows]),
         tuple(str(f) for f in fam),
     )
+
+
+def _no_modes(kind: str, x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.zeros((0, np.size(x)))

@@ -432,3 +432,8 @@ def until_bounded(
             stacklevel=3,
         )
     return result, n, bounds
+
+
+def response_units(names: tuple[str, ...], outs: tuple[Any, ...]) -> dict[str, str]:
+    """Units of each output's response to a profile (the profile carries its own units)."""
+    return {nm: o.units.replace(" per unit torque", "") for nm, o in zip(names, outs, strict=True)}
