@@ -298,7 +298,7 @@ def residue_mp(system: HubBeam, omega: float, x: float | None = None) -> float:
         return float(mp.re(r)), float(wr * lam**2)
 
 
-def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40):
+def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40, solve: bool = True):
     """θ/u and ȳ(x)/u of the *damped* system, solved in the relative deflection ȳ directly.
 
     ``EI(1+τs) ȳ'''' + (ρs² + cs) ȳ = −ρs²(r + x)θ`` (dimensional x), so
@@ -344,6 +344,11 @@ def damped_bvp_mp(system: HubBeam, s: complex, xs=(), digits: int = 40):
         A[3, 4] = J * s**2 * (kp + 1)
         inertia = mp.quad(lambda x: (r + x) ** 2, [0, L])
         A[4, 4] = Ih * s**2 + ch * s - N * c * s * kp * inertia
+        if not xs and solve is False:
+            try:
+                return None, [], mp.det(A)
+            except ZeroDivisionError:  # mpmath's LU refuses an exactly singular matrix
+                return None, [], mp.mpf(0)
         b = mp.matrix([0, 0, 0, 0, 1])
         sol = mp.lu_solve(A, b)
         theta = sol[4]
