@@ -11,7 +11,6 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
 import tempfile
 import time
@@ -31,6 +30,7 @@ from .feedback.controllers import PD
 from .lti.profiles import VersineAngle, rest_to_rest
 from .lti.roots import CertificationError
 from .model import Model, Output
+from .report.files import OutputError, terminate_as_interrupt, write_file
 from .report.paper import compute
 from .report.write import write_report
 from .studies.convergence import convergence, make_model
@@ -61,29 +61,11 @@ def _model(system: HubBeam, method: str, size: int | None) -> Model:
 
 
 def _atomic_write(path: str | Path, text: str | None = None, data: bytes | None = None) -> None:
-    """Write to a temporary file beside ``path``, then rename it into place.
-
-    The file gets the mode an ordinary ``open`` would give it: an existing file's own mode,
-    else 0666 less the user's umask (``mkstemp`` alone would make it 0600).
-    """
-    p = Path(path)
-    if p.parent and not p.parent.exists():
-        raise UsageError(f"output folder {str(p.parent)!r} does not exist")
+    """Write a file atomically: see :func:`flexhub.report.files.write_file`."""
     try:
-        mode = p.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data if data is not None else (text or "").encode("utf-8"))
-        os.chmod(tmp, mode)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        write_file(path, data if data is not None else (text or "").encode("utf-8"))
+    except OutputError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _save_plot(fig: Any, path: str) -> None:
@@ -154,9 +136,6 @@ def _need_matplotlib(what: str) -> None:
 
 def cmd_paper(args: argparse.Namespace) -> int:
     _need_matplotlib("flexhub paper")
-    out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UsageError(f"--out {str(out_dir)!r} is a file: it must name a folder")
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -164,7 +143,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
             print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
 
     res = compute(_system(args), progress=say)
-    out = write_report(res, args.out, progress=say)
+    out = write_report(res, args.out, progress=say, force=args.force)
     say(f"done: {out / 'report.html'}")
     if args.json:
         print((out / "results.json").read_text(encoding="utf-8"), end="")
@@ -411,6 +390,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sp.add_argument("--json", action="store_true", help="print results.json on stdout")
     sp.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out even if it is a non-empty folder without an earlier report",
+    )
+    sp.add_argument(
         "--system",
         metavar="FILE.toml",
         default=None,
@@ -515,6 +499,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     warnings.formatwarning = _one_line_warning  # a library warning is one line on stderr
     parser = build_parser()
     try:
+        terminate_as_interrupt()  # SIGTERM cleans up like Ctrl-C
         args = parser.parse_args(argv)
         return int(args.func(args))
     except (UsageError, ValueError) as exc:
@@ -527,6 +512,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("flexhub: interrupted", file=sys.stderr)
         return 130
+
     except OSError as exc:
         print(
             f"flexhub: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),

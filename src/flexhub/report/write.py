@@ -11,9 +11,6 @@ import base64
 import csv
 import html
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,6 +19,7 @@ import numpy as np
 
 from .. import plotting
 from .._version import __version__
+from .files import publish_folder
 from .paper import SEED_N_MODES, PaperResults, Progress
 
 Block = tuple[Any, ...]
@@ -53,23 +51,25 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def write_report(res: PaperResults, out: str | Path, progress: Progress | None = None) -> Path:
-    """Write all outputs of the reproduction into ``out`` (created if needed)."""
+def write_report(
+    res: PaperResults, out: str | Path, progress: Progress | None = None, force: bool = False
+) -> Path:
+    """Write all outputs of the reproduction into ``out``: the old report or the new, never mixed.
+
+    The files are written into a staging folder beside the real target and swapped in at once
+    (:func:`flexhub.report.files.publish_folder`). A non-empty ``out`` that holds no earlier
+    report is refused unless ``force``.
+    """
     say = progress or (lambda _msg: None)
-    target = Path(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
-    try:
+
+    def fill(stage: Path) -> None:
         say("writing figures and data")
         blocks = _write_all(res, stage)
         say("writing report.md and report.html")
         (stage / "report.md").write_text(_markdown(blocks), encoding="utf-8")
         (stage / "report.html").write_text(_html(blocks, stage), encoding="utf-8")
-        target.mkdir(exist_ok=True)
-        for f in sorted(stage.iterdir()):
-            os.replace(f, target / f.name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+
+    target, _ = publish_folder(out, fill, force)
     return target
 
 
