@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import json
 import sys
 import tempfile
 import time
@@ -30,7 +29,7 @@ from .feedback.controllers import PD
 from .lti.profiles import VersineAngle, rest_to_rest
 from .lti.roots import CertificationError
 from .model import Model, Output
-from .report.files import OutputError, terminate_as_interrupt, write_file
+from .report.files import OutputError, dumps, terminate_as_interrupt, write_file
 from .report.paper import compute
 from .report.write import write_report
 from .studies.convergence import convergence, make_model
@@ -154,7 +153,7 @@ def cmd_system(args: argparse.Namespace) -> int:
     s = _system(args)
     data: dict[str, Any] = {**s.to_dict(), **s.describe()}
     if args.json:
-        print(json.dumps(data))
+        print(dumps(data))
         return 0
     print(f"{s.name} ({s.units})")
     for k, v in data.items():
@@ -169,7 +168,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     w = model.natural_frequencies(args.n, hub=args.hub)
     if args.json:
         print(
-            json.dumps(
+            dumps(
                 {
                     "natural_frequencies": [float(v) for v in w],
                     "units": "rad/s",
@@ -216,7 +215,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
         _atomic_write(args.csv, buf.getvalue())
     if args.json:
         print(
-            json.dumps(
+            dumps(
                 {
                     "omega": fr.omega.tolist(),
                     "real": fr.response.real.tolist(),
@@ -265,7 +264,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
             },
             "margins": mg.as_dict(),
         }
-        print(json.dumps(data))
+        print(dumps(data))
         return 0
     print(f"{loop.name}, sensor {args.sensor}, {s.name}")
     print(f"law: {loop.controller.law}")
@@ -356,7 +355,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     ]
     if args.json:
         print(
-            json.dumps(
+            dumps(
                 {
                     "exact_rad_s": results[0].exact.tolist(),
                     "rows": results[0].rows() + results[1].rows(),

@@ -181,6 +181,19 @@ def check_x(system: HubBeam, x: ArrayLike) -> NDArray[np.float64]:
     return xa
 
 
+def check_s(s: ArrayLike) -> NDArray[np.complex128]:
+    """The Laplace variable as a complex array, every value finite; ``ValueError`` otherwise."""
+    if s is None:
+        raise ValueError("s must be complex numbers (rad/s), got None")
+    try:
+        sa = np.asarray(s, dtype=complex)
+    except (TypeError, ValueError):
+        raise ValueError(f"s must be complex numbers (rad/s), got {s!r}") from None
+    if not np.all(np.isfinite(sa)):
+        raise ValueError("s must be finite complex numbers (rad/s): got inf or nan")
+    return sa
+
+
 def check_hub(hub: str) -> Hub:
     """``"free"`` or ``"clamped"``; ``ValueError`` otherwise."""
     if hub not in ("free", "clamped"):

@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import operator
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 __all__ = ["HubBeam"]
 
@@ -42,14 +45,19 @@ _LABELS = {"name", "units"}
 
 
 def _check_number(field: str, value: Any, positive: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    # any real scalar (Python or numpy: numbers.Real covers np.int64, np.float32), not bool
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{field} must be a real number, got {type(value).__name__} {value!r}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
     allowed = "a finite number > 0" if positive else "a finite number >= 0"
+    shown = repr(value) if len(repr(value)) <= 40 else f"{v:.3g}"
     if not math.isfinite(v):
-        raise ValueError(f"{field} = {value!r} is not allowed: it must be {allowed}")
+        raise ValueError(f"{field} = {shown} is not allowed: it must be {allowed}")
     if (positive and v <= 0.0) or (not positive and v < 0.0):
-        raise ValueError(f"{field} = {value!r} is out of range: it must be {allowed}")
+        raise ValueError(f"{field} = {shown} is out of range: it must be {allowed}")
     return v
 
 
@@ -132,9 +140,59 @@ class HubBeam:
         for field, (_, positive) in _FIELDS.items():
             object.__setattr__(self, field, _check_number(field, getattr(self, field), positive))
         object.__setattr__(self, "appendages", _check_appendages(self.appendages))
+        self._check_scales()
         for label in ("name", "units"):
             if not isinstance(getattr(self, label), str):
                 raise ValueError(f"{label} must be a string, got {getattr(self, label)!r}")
+
+    def _check_scales(self) -> None:
+        """Refuse systems whose derived scales the numerics cannot represent.
+
+        Every computation works in the dimensionless form (``frequency_scale`` and the four
+        ratios of :attr:`dimensionless`), with the damping as ``τω_ref``, ``c/(ρω_ref)`` and
+        ``c_h/(ρL³ω_ref)``. A system passes when EI, ρL⁴, J and the frequency scale are finite
+        and within 1e-100…1e100, the ratios r/L, m/(ρL), I_tip/(ρL³), I_hub/(ρL³) are at most
+        1e8, and the damping ratios at most 1e6: beyond those the boundary conditions of the
+        tip body swamp the beam's (ill-conditioning near 1e16) or the scales overflow.
+        """
+        L, rho = np.float64(self.length), np.float64(self.linear_density)
+        with np.errstate(all="ignore"):
+            r = np.float64(self.hub_radius)
+            J = self.hub_inertia + self.appendages * (
+                self.tip_mass * (r + L) ** 2 + self.tip_inertia + rho * ((r + L) ** 3 - r**3) / 3
+            )
+            ei = np.float64(self.youngs_modulus) * np.float64(self.area_moment)
+            scales = {
+                "bending stiffness EI": float(ei),
+                "rho*L^4": float(rho * L**4),
+                "rigid-body inertia J": float(J),
+                "frequency scale sqrt(EI/(rho L^4))": float(np.sqrt(ei / (rho * L**4))),
+            }
+        for what, v in scales.items():
+            if not (math.isfinite(v) and 1e-100 <= v <= 1e100):
+                raise ValueError(
+                    f"the derived {what} = {v:.3g} is out of range: it must lie in "
+                    "[1e-100, 1e100] (check the units of the parameters)"
+                )
+        names = (
+            "hub_radius/length",
+            "tip_mass/(rho L)",
+            "tip_inertia/(rho L^3)",
+            "hub_inertia/(rho L^3)",
+        )
+        for what, v in zip(names, self.dimensionless, strict=True):
+            if not v <= 1e8:
+                raise ValueError(f"the ratio {what} = {v:.3g} is out of range: it must be <= 1e8")
+        w = self.frequency_scale
+        rl3 = self.linear_density * self.length**3
+        damping = {
+            "kelvin_voigt*frequency_scale": self.kelvin_voigt * w,
+            "beam_viscous/(rho*frequency_scale)": self.beam_viscous / (self.linear_density * w),
+            "hub_viscous/(rho L^3 frequency_scale)": self.hub_viscous / (rl3 * w),
+        }
+        for what, v in damping.items():
+            if not v <= 1e6:
+                raise ValueError(f"the damping ratio {what} = {v:.3g} is out of range: <= 1e6")
 
     # ----------------------------------------------------------------- constructors
     @classmethod
@@ -181,6 +239,8 @@ class HubBeam:
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"system file {str(p)!r} is not UTF-8 text: {exc.reason}") from None
         except FileNotFoundError:
             raise ValueError(f"system file {str(p)!r} does not exist") from None
         except OSError as exc:
@@ -194,6 +254,12 @@ class HubBeam:
 
     def replace(self, **changes: Any) -> HubBeam:
         """Return a copy with some fields changed (validated like the original)."""
+        allowed = set(_FIELDS) | _LABELS | {"appendages"}
+        unknown = sorted(set(changes) - allowed)
+        if unknown:
+            raise ValueError(
+                f"unknown parameter {unknown[0]!r}: allowed keys are {', '.join(sorted(allowed))}"
+            )
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:

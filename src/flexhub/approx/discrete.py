@@ -39,6 +39,7 @@ from ..model import (
     check_count,
     check_damping,
     check_hub,
+    check_s,
     check_x,
 )
 from ..system import HubBeam
@@ -219,6 +220,7 @@ class DiscreteModel(Model):
         return ModalModel(self.system, omega, flex[0], values, 1.0 / rigid[0] ** 2, name=self.name)
 
     def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
+        s = check_s(s)
         if self.system.is_damped:
             sa = np.asarray(s, dtype=complex)
             rows = np.zeros((1, self.ndof))
@@ -231,6 +233,7 @@ class DiscreteModel(Model):
         return self.modal.hub_angle(s)
 
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+        s = check_s(s)
         if self.system.is_damped:
             sa = np.asarray(s, dtype=complex)
             xa = check_x(self.system, x)
@@ -297,7 +300,7 @@ class DiscreteModel(Model):
         out = np.empty(s.shape, dtype=complex)
         for i in range(0, s.size, 2048):
             sl = slice(i, i + 2048)
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 terms = res[which[sl]] / (s[sl, None] - fo["lam"][None, :])
                 v = terms.sum(axis=1)
                 if hub and fo["rigid"] is not None:

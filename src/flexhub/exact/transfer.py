@@ -39,7 +39,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel, inverse_square, output_names, power_law_tail
+from ..lti.modal import (
+    ModalModel,
+    inverse_square,
+    output_names,
+    power_law_tail,
+    real_scale,
+    reciprocal,
+)
 from ..lti.profiles import Profile
 from ..lti.roots import Certificate, CertificationError, PoleTable, certify_disk, polish
 from ..lti.statespace import StateSpaceModel
@@ -58,6 +65,7 @@ from ..model import (
     check_count,
     check_damping,
     check_hub,
+    check_s,
     check_x,
 )
 from ..system import HubBeam
@@ -159,7 +167,7 @@ class ExactModel(Model):
 
     # ------------------------------------------------------------------ hub angle
     def hub_angle(self, s: ArrayLike) -> Array:
-        sa = np.asarray(s, dtype=complex)
+        sa = check_s(s)
         flat = sa.reshape(-1)
         out = np.empty(flat.shape, dtype=complex)
         step = self._hub_angle_flat if self._damping is None else self._hub_angle_damped
@@ -173,7 +181,19 @@ class ExactModel(Model):
 
     def _hub_angle_damped(self, sa: Array) -> Array:
         assert self._damping is not None
-        g = _scaled(self._damping.hub_angle(sa), self._L / self._EI)
+        z = np.abs(sa) / self._wref
+        tiny, huge = z < 1e-100, z > 1e100
+        mid = ~(tiny | huge)
+        g = np.empty(sa.shape, dtype=complex)
+        if mid.any():
+            g[mid] = _scaled(self._damping.hub_angle(sa[mid]), self._L / self._EI)
+        # the rigid body (|s| → 0) or the hub alone (|s| → ∞): 1/(s (J s + c_h)), to 1e-100
+        one = self._one
+        if tiny.any():
+            s = sa[tiny]
+            g[tiny] = reciprocal(s * (one.total_inertia * s + one.hub_viscous))
+        if huge.any():
+            g[huge] = real_scale(inverse_square(sa[huge]), 1.0 / one.hub_inertia)
         return np.where(np.isinf(g), g, np.where(sa.imag == 0, g.real + 0j, g))
 
     def _hub_angle_flat(self, sa: Array) -> Array:
@@ -193,7 +213,11 @@ class ExactModel(Model):
         if small.any():
             m = mu[small]
             det, _, _, den = small_tip(m, self._dims)
-            out[small] = _safe_ratio(scale * det, m * den)
+            tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
+            with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
+                ratio = _safe_ratio(scale * det, m * den)
+            ratio[tiny] = real_scale(inverse_square(sa[small][tiny]), 1.0 / self._one.total_inertia)
+            out[small] = ratio
         if axis.any():
             out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
@@ -237,6 +261,7 @@ class ExactModel(Model):
     # ------------------------------------------------------------------ fields
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> Array:
         order = _ORDER[kind]
+        s = check_s(s)
         f = self._fields(s, x, order) if self._damping is None else self._damped_fields(s, x, order)
         # undo the normalisation: ȳ = L·f₀ (per ũ = uL/EI), ȳ' = f₁, M = f₂, V = f₃/L
         scale = (self._L**2 / self._EI, self._L / self._EI, 1.0, 1.0 / self._L)[order]
@@ -250,7 +275,27 @@ class ExactModel(Model):
         shape = np.broadcast_shapes(sa.shape, xhat.shape)
         sb = np.broadcast_to(sa, shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
-        out = self._damping.field(sb, xb, order)
+        z = np.abs(sb) / self._wref
+        tiny, huge = (z < 1e-100) & (sb != 0), z > 1e100
+        # the fields are analytic at s = 0: below 1e-100 ω_ref they equal their value at
+        # 1e-100 ω_ref (same direction) to 1e-100
+        zz = np.where(tiny, z, 1.0) * 1e100
+        se = np.where(tiny, (sb.real / zz) + 1j * (sb.imag / zz), sb)
+        out = np.empty(sb.shape, dtype=complex)
+        mid = ~huge
+        if mid.any():
+            out[mid] = self._damping.field(se[mid], xb[mid], order)
+        if huge.any():  # only the hub moves: ȳ = −(r + x)θ with θ = 1/(I_hub s²)
+            th = real_scale(inverse_square(sb[huge]), self._EI / (self._L * self._one.hub_inertia))
+            xs, r = xb[huge], self._dims[0]
+            inside = xs > 0
+            if order == 0:
+                val = real_scale(th, 1.0) * np.where(inside, -(r + xs), 0.0)
+            elif order == 1:
+                val = th * np.where(inside, -1.0, 0.0)
+            else:
+                val = np.zeros(xs.shape, dtype=complex)
+            out[huge] = val
         out = np.where(np.isinf(out), out, np.where(sb.imag == 0, out.real + 0j, out))
         return out.reshape(shape)
 

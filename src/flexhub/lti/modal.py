@@ -28,6 +28,7 @@ from ..model import (
     check_count,
     check_damping,
     check_hub,
+    check_s,
     check_x,
 )
 from ..system import HubBeam
@@ -50,12 +51,52 @@ def output_names(system: HubBeam, outputs: Any) -> tuple[tuple[str, ...], tuple[
 
 
 def inverse_square(s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    """``1/s²`` with complex infinity (inf + 0j) at s = 0 and no warnings."""
+    """``1/s²`` with complex infinity (inf + 0j) at s = 0, and no NaN or warning at any s.
+
+    Computed as ``conj(u)²/|s|²`` with u = s/|s|, real and imaginary parts scaled apart, so
+    that where 1/|s|² overflows (|s| < 1e-154) the result is infinite in the right direction
+    instead of inf·0 = NaN.
+    """
+    s = np.asarray(s, dtype=complex)
     out = np.full(s.shape, complex(np.inf, 0.0))
     nz = s != 0
-    inv = 1.0 / s[nz]
-    out[nz] = inv * inv
+    z = s[nz]
+    a = np.abs(z)
+    x, y = z.real / a, z.imag / a  # part by part: complex division overflows on subnormals
+    ur, ui = x * x - y * y, -2.0 * x * y  # conj(u)²
+    with np.errstate(over="ignore", invalid="ignore"):  # inf·0 only in discarded branches
+        r = (1.0 / a) ** 2
+        re = np.where(ur == 0, 0.0, r * ur)
+        im = np.where(ui == 0, 0.0, r * ui)
+    out[nz] = _pack(re, im)
     return out
+
+
+def reciprocal(s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``1/s`` with complex infinity at 0 and no NaN or warning at any finite s (part by part)."""
+    s = np.asarray(s, dtype=complex)
+    out = np.full(s.shape, complex(np.inf, 0.0))
+    nz = s != 0
+    z = s[nz]
+    a = np.abs(z)
+    x, y = z.real / a, -z.imag / a
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = 1.0 / a
+        out[nz] = _pack(np.where(x == 0, 0.0, r * x), np.where(y == 0, 0.0, r * y))
+    return out
+
+
+def _pack(re: NDArray[np.float64], im: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``re + i·im`` without the inf·0 of complex arithmetic."""
+    out = np.empty(re.shape, dtype=complex)
+    out.real = re
+    out.imag = im
+    return out
+
+
+def real_scale(z: NDArray[np.complex128], k: float) -> NDArray[np.complex128]:
+    """``z·k`` for real k, part by part: complex infinity stays infinite (no inf·0 = NaN)."""
+    return _pack(np.asarray(z.real * k), np.asarray(z.imag * k))
 
 
 class ModalModel(Model):
@@ -111,26 +152,45 @@ class ModalModel(Model):
     def name(self) -> str:
         return self._name
 
-    def _den(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    def _inv_den(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """``1/(s² + 2ζω_k s + ω_k²)``, shape ``s.shape + (n,)``: no overflow at any finite s.
+
+        For |s| > 1 it is ``(1/|s|²)/(u² + 2ζω u/|s| + ω²/|s|²)`` with u = s/|s|, each part
+        bounded (1/|s|² may underflow to 0, correctly). Exactly on a pole: complex infinity.
+        """
         w = self.omega
-        return s[..., None] ** 2 + 2.0 * self.damping * w * s[..., None] + w**2
+        zeta = np.asarray(self.damping, dtype=float)
+        sv = s[..., None]
+        a = np.abs(sv)
+        big = a > 1.0
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            direct = sv * sv + 2.0 * zeta * w * sv + w**2
+            aa = np.where(big, a, 1.0)
+            u = _pack(sv.real / aa, sv.imag / aa)
+            scaled = u * u + 2.0 * zeta * w * u / aa + (w / aa) ** 2
+            den = np.where(big, scaled, direct)
+            inv = np.broadcast_to(np.where(big, 1.0 / aa**2, 1.0), den.shape)
+            out = np.full(den.shape, complex(np.inf, 0.0))
+            ok = den != 0
+            out[ok] = real_scale(1.0 / den[ok], 1.0) * inv[ok]
+        return out
 
     def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
-        sa = np.asarray(s, dtype=complex)
-        flex = (self.theta**2 / self._den(sa)).sum(axis=-1)
-        out = inverse_square(sa) / self.rigid_inertia + flex
+        sa = check_s(s)
+        flex = (self.theta**2 * self._inv_den(sa)).sum(axis=-1)
+        out = real_scale(inverse_square(sa), 1.0 / self.rigid_inertia) + flex
         if self._static is not None:
             out = out + self._static("hub_angle", None)
         return out
 
     def field(self, kind: FieldKind, s: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
-        sa = np.asarray(s, dtype=complex)
+        sa = check_s(s)
         xa = check_x(self.system, x)
         shape = np.broadcast_shapes(sa.shape, xa.shape)
         sb = np.broadcast_to(sa, shape)
         xb = np.broadcast_to(xa, shape)
         vals = self._values(kind, xb.reshape(-1))  # (n, P)
-        resid = self.theta[:, None] * vals / self._den(sb.reshape(-1)).T
+        resid = self.theta[:, None] * vals * self._inv_den(sb.reshape(-1)).T
         out = resid.sum(axis=0).reshape(shape)
         if self._static is not None:
             out = out + self._static(kind, xb)

@@ -116,7 +116,8 @@ class TimeResponse:
                 "n_modes": self.n_modes,
                 "bound": {k: clean(float(v)) for k, v in self.bound.items()},
                 "residual_energy": clean(float(self.residual_energy)),
-            }
+            },
+            allow_nan=False,
         )
 
     def plot(self, axes: Any = None, **line_kw: Any) -> Any:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import json
 import os
 import shutil
 import signal
@@ -183,3 +184,30 @@ def terminate_as_interrupt() -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, handler)
+
+
+def dumps(data: Any, indent: int | None = None) -> str:
+    """Strict JSON (RFC 8259): a value that is not finite becomes ``null``.
+
+    Strict parsers refuse ``Infinity`` and ``NaN``. Where any value was replaced, the object
+    gets ``"null_means"``, which says so: at a pole a transfer function is complex infinity.
+    """
+    replaced = False
+
+    def clean(v: Any) -> Any:
+        nonlocal replaced
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [clean(x) for x in v]
+        if hasattr(v, "tolist") and not isinstance(v, str):
+            return clean(v.tolist())
+        if isinstance(v, float) and not (v == v and abs(v) != float("inf")):
+            replaced = True
+            return None
+        return v
+
+    out = clean(data)
+    if replaced and isinstance(out, dict):
+        out["null_means"] = "not a finite number: infinite at a pole, or undefined"
+    return json.dumps(out, indent=indent, allow_nan=False)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import plotting
 from .._version import __version__
-from .files import publish_folder
+from .files import dumps, publish_folder
 from .paper import SEED_N_MODES, PaperResults, Progress
 
 Block = tuple[Any, ...]
@@ -34,7 +34,7 @@ def _csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> No
 
 
 def _json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(data, indent=1, default=_default) + "\n", encoding="utf-8")
+    path.write_text(dumps(json.loads(json.dumps(data, default=_default)), indent=1) + "\n", "utf-8")
 
 
 def _default(o: Any) -> Any:
