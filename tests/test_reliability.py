@@ -1,14 +1,22 @@
 """Reliability: interrupted and unusual writes, with real signals, symlinks, pipes and modes."""
 
+import json
 import os
 import signal
 import stat
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import strategies
+from flexhub import HubBeam
 
 EXE = Path(sys.executable).with_name("flexhub")
 
@@ -111,3 +119,102 @@ def test_csv_keeps_mode_and_symlink_and_writes_to_a_pipe(tmp_path):
     proc = run("frf", "--omega", "1,2", "--output", "hub", "--csv", "/dev/stdout")
     assert proc.stdout.startswith("omega")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["data.csv", "fresh.csv", "link.csv"]
+
+
+# ---------------------------------------------------------------------- the numerics' edges
+def _models(system, all_kinds=True):
+    from flexhub import AssumedModesModel, ExactModel, FiniteElementModel
+
+    models = [ExactModel(system), FiniteElementModel(system, 6)]
+    if all_kinds:
+        models += [AssumedModesModel(system, 4), ExactModel(system).modal_model(4)]
+    return models
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    strategies.systems(),
+    st.floats(-320, 308),
+    st.floats(-np.pi, np.pi),
+    st.sampled_from([{}, {"kelvin_voigt": 1e-4, "beam_viscous": 0.01}, {"hub_viscous": 0.5}]),
+)
+def test_no_nan_and_no_warning_anywhere_in_the_finite_plane(system, log_mag, angle, damping):
+    system = system.replace(**damping)
+    s = 10.0**log_mag * np.exp(1j * angle)
+    x = np.array([0.0, 0.5 * system.length, system.length])
+    models = _models(system, all_kinds=not damping)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for m in models:
+            for v in (m.hub_angle(s), m.hub_angle(0.0), *(m.field(k, s, x) for k in KINDS)):
+                assert not np.any(np.isnan(v)), (m.name, s)
+
+
+KINDS = ("deflection", "slope", "bending_moment", "shear_force")
+
+
+def test_s_equal_zero_is_complex_infinity_in_every_model():
+    for m in _models(HubBeam.paper()):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            g = m.hub_angle(0.0)
+        assert g == complex(np.inf, 0.0), m.name
+
+
+def test_frf_json_is_strict_at_a_pole():
+    for method in ("exact", "assumed-modes", "fem"):
+        proc = run("frf", "--omega", "0,1", "--output", "hub", "--method", method, "--json")
+        data = json.loads(proc.stdout, parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
+        assert data["real"][0] is None and "pole" in data["null_means"]
+        csv_text = run("frf", "--omega", "0,1", "--output", "hub", "--method", method).stdout
+        assert "nan" not in csv_text
+
+
+@pytest.mark.parametrize(
+    ("call", "phrase"),
+    [
+        (lambda m: m.hub_angle(None), "None"),
+        (lambda m: m.deflection(float("nan"), 4.0), "finite"),
+        (lambda m: m.hub_angle(np.inf), "finite"),
+        (lambda m: m.mode_shapes(0, [1.0]), ">= 1"),
+        (lambda m: m.mode_shapes(1.5, [1.0]), "integer"),
+        (lambda m: m.mode_shapes(10**6, [1.0]), "out of range"),
+    ],
+)
+def test_bad_arguments_are_errors_in_every_model(call, phrase):
+    for m in _models(HubBeam.paper())[1:]:
+        with pytest.raises(ValueError, match=phrase):
+            call(m)
+    if phrase != "out of range":
+        with pytest.raises(ValueError, match=phrase):
+            call(_models(HubBeam.paper())[0])
+
+
+def test_systems_that_cannot_be_computed_are_refused_at_construction(tmp_path):
+    p = HubBeam.paper()
+    assert p.replace(length=np.float32(4.0), tip_mass=np.int64(0)).length == 4.0
+    for bad, phrase in [
+        ({"length": 10**400}, "length"),
+        ({"length": 1e100}, "rho\\*L\\^4"),
+        ({"linear_density": 1e-300}, "rho\\*L\\^4"),
+        ({"length": 1e-6}, "tip_inertia"),
+        ({"foo": 1}, "unknown parameter 'foo'"),
+    ]:
+        with pytest.raises(ValueError, match=phrase):
+            p.replace(**bad)
+    f = tmp_path / "latin1.toml"
+    f.write_bytes(b"# caf\xe9\nhub_inertia = 1.0\n")
+    with pytest.raises(ValueError, match=r"latin1\.toml"):
+        HubBeam.from_toml(f)
+
+
+def test_work_size_limits_are_refused_up_front():
+    from flexhub import ExactModel, FiniteElementModel
+
+    for args in (("modes", "--n", "10000000"), ("frf", "--num", "2000000", "--output", "hub")):
+        proc = run(*args, check=False)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "at most" in proc.stderr
+    with pytest.raises(ValueError, match="at most 2000 modes"):
+        ExactModel().state_space(n_modes=10**6)
+    with pytest.raises(ValueError, match="round"):
+        FiniteElementModel(HubBeam.paper(), 10**6)

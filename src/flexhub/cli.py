@@ -28,8 +28,8 @@ from .feedback.closed_loop import ExactClosedLoop
 from .feedback.controllers import PD
 from .lti.profiles import VersineAngle, rest_to_rest
 from .lti.roots import CertificationError
-from .model import Model, Output
-from .report.files import OutputError, dumps, terminate_as_interrupt, write_file
+from .model import MAX_COUNT, Model, Output
+from .report.files import OutputError, check_target, dumps, terminate_as_interrupt, write_file
 from .report.paper import compute
 from .report.write import write_report
 from .studies.convergence import convergence, make_model
@@ -82,6 +82,10 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"{v} is out of range: it must be >= 1")
+    if v > MAX_COUNT:
+        raise argparse.ArgumentTypeError(
+            f"{v} is out of range: at most {MAX_COUNT} (a bound on memory and time)"
+        )
     return v
 
 
@@ -135,6 +139,7 @@ def _need_matplotlib(what: str) -> None:
 
 def cmd_paper(args: argparse.Namespace) -> int:
     _need_matplotlib("flexhub paper")
+    check_target(args.out, args.force)  # refuse before the computation, not after
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:

@@ -215,7 +215,16 @@ def check_count(n: Any, name: str = "n", available: int | None = None) -> int:
         raise ValueError(
             f"{name} = {n!r} is out of range: this model has {available} flexible modes"
         )
+    if n > MAX_COUNT:
+        raise ValueError(
+            f"{name} = {n!r} is out of range: at most {MAX_COUNT} (about 1 kB of memory and "
+            "10 µs each; ask for fewer, or in pieces)"
+        )
     return int(n)
+
+
+#: Largest count of modes, poles or points one call computes (memory and time stay bounded).
+MAX_COUNT = 1_000_000
 
 
 def check_damping(damping: Any) -> float:

@@ -80,6 +80,10 @@ def _element(h: float, ei: float, rho: float) -> tuple[FArray, FArray]:
     return k, m
 
 
+#: Most elements: past this the model costs over 40 s and 400 MB and round-off rules.
+MAX_ELEMENTS = 100_000
+
+
 class FiniteElementModel(DiscreteModel):
     """Finite-element model with ``n_elements`` equal Hermite-cubic beam elements.
 
@@ -88,15 +92,18 @@ class FiniteElementModel(DiscreteModel):
     system
         The physical system (default: the seed's Table 1).
     n_elements
-        Number E of equal elements (1 ≤ E ≤ 10⁶); the model has 2E + 1 DOFs.
+        Number E of equal elements (1 ≤ E ≤ 10⁵); the model has 2E·appendages + 1 DOFs.
     """
 
     def __init__(self, system: HubBeam | None = None, n_elements: int = 20) -> None:
         if isinstance(n_elements, bool) or not isinstance(n_elements, int | np.integer):
             raise ValueError(f"n_elements must be an integer >= 1, got {n_elements!r}")
-        if not 1 <= n_elements <= 10**6:
+        if not 1 <= n_elements <= MAX_ELEMENTS:
             raise ValueError(
-                f"n_elements = {n_elements} is out of range: it must lie in [1, 1000000]"
+                f"n_elements = {n_elements} is out of range: it must lie in [1, {MAX_ELEMENTS}]. "
+                "Beyond about 1000 elements rounding (about 1e-12 of mode 1, growing like E²) "
+                "overtakes the h⁴ discretisation error of the low modes; the limit still "
+                "resolves mode 1000 to about 1e-6"
             )
         self.system = HubBeam.paper() if system is None else system
         self.n_elements = int(n_elements)

@@ -87,6 +87,8 @@ Array = NDArray[np.complex128]
 CArray = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
 _CHUNK = 8192
+#: Most states of a dense state-space model (A is n² doubles).
+MAX_STATES = 4000
 
 
 class DampedSystemWarning(UserWarning):
@@ -951,6 +953,12 @@ class ExactModel(Model):
             raise ValueError(
                 "n_modes = None: the exact model is infinite-dimensional; give the number of "
                 "modes to keep (n_modes >= 1)"
+            )
+        if check_count(n_modes, "n_modes") > MAX_STATES // 2:
+            raise ValueError(
+                f"n_modes = {n_modes} is out of range: a dense state space holds at most "
+                f"{MAX_STATES // 2} modes ({MAX_STATES} states, A alone "
+                f"{8 * MAX_STATES**2 / 1e6:.0f} MB)"
             )
         return self.modal_model(n_modes, damping, static_correction).state_space(outputs)
 

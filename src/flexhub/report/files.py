@@ -106,6 +106,31 @@ def _exchange(a: Path, b: Path) -> bool:
     return True
 
 
+def check_target(out: str | Path, force: bool = False) -> Path:
+    """The real folder a report may be published to; ``OutputError`` if it may not.
+
+    Parameters
+    ----------
+    out
+        The target folder (followed through symlinks).
+    force
+        Accept a non-empty folder that does not look like an earlier report.
+    """
+    real = Path(os.path.realpath(out))
+    if real == Path(real.anchor):
+        raise OutputError(
+            f"--out {str(out)!r} is the filesystem root: name a folder for the report"
+        )
+    if real.exists() and not real.is_dir():
+        raise OutputError(f"--out {str(out)!r} is a file: it must name a folder")
+    if real.is_dir() and not force and not looks_like_report(real):
+        raise OutputError(
+            f"--out {str(out)!r} is a non-empty folder that does not hold an earlier report "
+            f"(no {' or '.join(REPORT_MARKERS)}): choose another folder, or pass --force"
+        )
+    return real
+
+
 def publish_folder(
     out: str | Path, write: Callable[[Path], Any], force: bool = False
 ) -> tuple[Path, Any]:
@@ -125,18 +150,7 @@ def publish_folder(
     (path, value)
         The real target and what ``write`` returned.
     """
-    real = Path(os.path.realpath(out))
-    if real == Path(real.anchor):
-        raise OutputError(
-            f"--out {str(out)!r} is the filesystem root: name a folder for the report"
-        )
-    if real.exists() and not real.is_dir():
-        raise OutputError(f"--out {str(out)!r} is a file: it must name a folder")
-    if real.is_dir() and not force and not looks_like_report(real):
-        raise OutputError(
-            f"--out {str(out)!r} is a non-empty folder that does not hold an earlier report "
-            f"(no {' or '.join(REPORT_MARKERS)}): choose another folder, or pass --force"
-        )
+    real = check_target(out, force)
     real.parent.mkdir(parents=True, exist_ok=True)
     if not os.access(real.parent, os.W_OK) and real.is_dir():
         return real, _publish_in_place(real, write)
