@@ -44,6 +44,7 @@ from .lti.statespace import StateSpaceModel
 from .lti.time_response import TimeResponse
 from .model import Model, ModeShapes, Output
 from .studies.convergence import ConvergenceResult, convergence
+from .studies.sweep import Quantity, frequency_sensitivities, sweep, uncertainty
 from .system import HubBeam
 
 __all__ = [
@@ -70,6 +71,7 @@ __all__ = [
     "Output",
     "Profile",
     "Pulse",
+    "Quantity",
     "RootLocus",
     "Samples",
     "SmoothBangBang",
@@ -81,6 +83,9 @@ __all__ = [
     "__version__",
     "closed_loop",
     "convergence",
+    "frequency_sensitivities",
     "rest_to_rest",
     "root_locus",
+    "sweep",
+    "uncertainty",
 ]

@@ -121,7 +121,7 @@ def small_tip(mu: Any, dims: tuple[float, float, float, float]) -> tuple[Any, An
 
 
 def characteristic_real(
-    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
+    lam: NDArray[np.float64], rhat: Any, mhat: Any, jhat: Any, hhat: Any
 ) -> dict[str, NDArray[np.float64]]:
     """Characteristic functions on the real λ axis (s = jω), each times a positive factor.
 
@@ -137,6 +137,11 @@ def characteristic_real(
     out = _characteristic_large(np.where(small, 2.0 * SMALL_LAMBDA, lam), rhat, mhat, jhat, hhat)
     if small.any():
         mu = lam[small] ** 4
+        # the ratios may be arrays (one system per element, for sweeps): take the same points
+        rhat, mhat, jhat, hhat = (
+            np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v
+            for v in (rhat, mhat, jhat, hhat)
+        )
         det, _, _, den = small_tip(mu, (rhat, mhat, jhat, hhat))
         f0, f1, f2, f3 = krylov(mu)
         dcc = f2 * f2 - f1 * f3  # (1 − cosh cos) / (2μ)
@@ -152,7 +157,7 @@ def characteristic_real(
 
 
 def _characteristic_large(
-    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
+    lam: NDArray[np.float64], rhat: Any, mhat: Any, jhat: Any, hhat: Any
 ) -> dict[str, NDArray[np.float64]]:
     e2 = np.exp(-2.0 * lam)
     e1 = 2.0 * np.exp(-lam)
@@ -269,3 +274,24 @@ def characteristic_scaled(
         df[big] = np.where(flip, f.conj(), f)
         ell[big] = np.where(flip, e.conj(), e)
     return dc, df, ell
+
+
+def characteristic_analytic(lam: NDArray[Any], dims: Any, hub: str) -> NDArray[Any]:
+    """Δ_f (free) or Δ_c (clamped), scaled as in :func:`characteristic_real`, for any dtype.
+
+    The same functions of λ and the ratios, without the casts and masks of the real fast path,
+    so that a complex step ``Im Δ(x + ih)/h`` gives the exact derivative (sensitivities).
+    Each element takes the branch its real part falls in.
+    """
+    lam = np.asarray(lam)
+    small = lam.real <= SMALL_LAMBDA
+    dims = tuple(np.broadcast_to(np.asarray(d), lam.shape) for d in dims)
+    out = np.empty(lam.shape, dtype=np.result_type(lam, *dims, float))
+    if (~small).any():
+        big = _characteristic_large(lam[~small], *(d[~small] for d in dims))
+        out[~small] = big["Df" if hub == "free" else "Dc"]
+    if small.any():
+        mu = lam[small] ** 4
+        det, _, _, den = small_tip(mu, tuple(d[small] for d in dims))
+        out[small] = -2.0 * (den if hub == "free" else det)
+    return out

@@ -259,11 +259,13 @@ class ClosedLoop(ABC):
     def axis_poles(self, omega_max: float) -> FArray:
         """Open-loop poles on the jω axis up to ω_max (rad/s): where L is indented."""
         pts = [0.0]
-        if not getattr(self.model, "damping", 0.0):
-            m = self.model
+        m = self.model
+        # a damped structure has no flexible poles on the axis; several appendages: only the
+        # family that moves the hub is seen by L (the hub-still one is uncontrollable)
+        if not getattr(m, "damping", 0.0) and not m.system.is_damped:
             if isinstance(m, ExactModel):
-                k = m.mode_count(omega_max)
-                pts += list(m.natural_frequencies(k)) if k else []
+                k = ExactModel(m.system.one_appendage()).mode_count(omega_max)
+                pts += list(m.poles(k, family="coupled").imag) if k else []
             else:
                 w = m.natural_frequencies(None)
                 pts += list(w[w <= omega_max])

@@ -118,7 +118,7 @@ def _zeros(model: Model, ctrl: Any, sensor: Any) -> CArray:
     sensors = sensor if isinstance(sensor, tuple | list) else (sensor,)
     if all(str(s).startswith("hub") for s in sensors):
         try:
-            out += list(1j * model.natural_frequencies(10, hub="clamped"))
+            out += list(model.poles(10, hub="clamped"))  # damped where the plant is
         except ValueError:
             pass
     num = np.zeros(1)

@@ -22,6 +22,7 @@ are python-control's choices among them (smallest |PM|, the GM nearest 1 on a lo
 from __future__ import annotations
 
 import itertools
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
+from ..exact.transfer import DampedSystemWarning
 from ..lti.roots import refine_brackets
 
 FArray = NDArray[np.float64]
@@ -119,10 +121,12 @@ def margins(loop: Any, omega_max: float | None = None) -> Margins:
     """
     model = loop.model
     if omega_max is None:
-        try:
-            w = model.natural_frequencies(10)
-        except ValueError:
-            w = model.natural_frequencies(None)
+        with warnings.catch_warnings():  # undamped frequencies set the range, damped or not
+            warnings.simplefilter("ignore", DampedSystemWarning)
+            try:
+                w = model.natural_frequencies(10)
+            except ValueError:
+                w = model.natural_frequencies(None)
         omega_max = 1.2 * float(w[-1])
     wmax = float(omega_max)
     if not (np.isfinite(wmax) and wmax > 0):

@@ -1,0 +1,536 @@
+"""Design studies: parameter sweeps, sensitivities and uncertainty, serial or on an executor.
+
+Container
+---------
+Results are an :class:`xarray.Dataset` (the labelled container of this field's ecosystem):
+one dimension per varied field (grid) or a ``point`` dimension (list or random sample), a
+``mode`` dimension for per-mode quantities, the varied fields as coordinates, units in
+``attrs``. ``to_dataframe()``/CSV, ``to_netcdf()`` (scipy's netCDF3 engine is enough) and
+JSON via ``to_dict()`` come with it. xarray is the optional extra ``flexhub[sweep]``.
+
+Speed
+-----
+The natural frequencies of many systems are found together: the Wittrick–Williams count and
+the bracket refinement of :mod:`flexhub.exact.modes` are array code, so all systems share one
+λ grid, one count per grid point and one vectorised Illinois refinement per mode (a system
+whose grid cell holds two roots falls back to the one-system routine). Other quantities are
+computed system by system, in chunks handed to ``executor`` (any
+:class:`concurrent.futures.Executor`; a ``dask.distributed`` client's ``get_executor()``
+runs them on a cluster).
+
+Sensitivities
+-------------
+``∂ω_k/∂p`` for every field p from the characteristic function by implicit
+differentiation: with Δ(λ; d) = 0 at the root (d the dimensionless ratios),
+``dλ/dp = −(Σ_j ∂Δ/∂d_j ∂d_j/∂p)/(∂Δ/∂λ)`` and ``ω = ω_ref λ²``. The partial derivatives of
+Δ are taken by the complex step (exact to rounding: Δ is analytic in λ and d), those of d and
+ω_ref in closed form.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..exact.functions import characteristic_analytic, characteristic_real
+from ..exact.modes import count_below, natural_lambdas
+from ..exact.transfer import ExactModel
+from ..feedback.controllers import ControllerLike, as_controller
+from ..lti.roots import refine_brackets
+from ..model import Hub, check_count, check_hub
+from ..system import HubBeam
+
+FArray = NDArray[np.float64]
+
+#: Fields a sweep may vary (the appendage count is an integer field, varied like the others).
+FIELDS = (
+    "hub_inertia",
+    "hub_radius",
+    "length",
+    "linear_density",
+    "youngs_modulus",
+    "area_moment",
+    "tip_mass",
+    "tip_inertia",
+    "kelvin_voigt",
+    "beam_viscous",
+    "hub_viscous",
+    "appendages",
+)
+#: Fields the undamped frequencies depend on smoothly (sensitivities are given for these).
+SMOOTH = FIELDS[:8]
+
+
+def _xarray() -> Any:
+    try:
+        import xarray
+    except ImportError:  # pragma: no cover - exercised only without the extra
+        raise ImportError("sweeps return an xarray.Dataset: pip install 'flexhub[sweep]'") from None
+    return xarray
+
+
+# ---------------------------------------------------------------------- many frequencies at once
+def frequencies_many(systems: Sequence[HubBeam], n: int, hub: Hub = "free") -> FArray:
+    """The first n undamped natural frequencies (rad/s) of each system; shape (S, n).
+
+    Vectorised over systems (module docstring); certified by the same Wittrick–Williams count
+    as :meth:`ExactModel.natural_frequencies`, which it agrees with to the last bits.
+
+    Parameters
+    ----------
+    systems
+        Single-appendage systems (several appendages: use the one-system route).
+    n
+        Modes per system (≥ 1).
+    hub
+        ``"free"`` or ``"clamped"``.
+    """
+    n, hub = check_count(n), check_hub(hub)
+    S = len(systems)
+    if S == 0:
+        return np.zeros((0, n))
+    dims = np.array([s.dimensionless for s in systems])  # (S, 4)
+    wref = np.array([s.frequency_scale for s in systems])
+    step = np.pi / 4
+    hi = np.full(S, (n + 2) * np.pi)
+    d4 = [dims[:, j] for j in range(4)]
+    for _ in range(60):  # widen until every system has n roots below hi
+        short = count_below(tuple(d4), hi, hub) < n  # type: ignore[arg-type]
+        if not short.any():
+            break
+        hi = np.where(short, hi * 1.5, hi)
+    m = int(np.ceil(hi.max() / step)) + 1
+    grid = np.linspace(0.0, 1.0, m)[None, :] * hi[:, None]  # (S, m), one row per system
+    cnt = count_below(tuple(d[:, None] for d in d4), grid, hub)  # type: ignore[arg-type]
+    lam = np.full((S, n), np.nan)
+    lo_all, up_all, who, which = [], [], [], []
+    fallback: list[int] = []
+    for i in range(S):
+        c = cnt[i]
+        jumps = np.flatnonzero(np.diff(c) > 0)
+        if np.any(np.diff(c)[jumps] > 1) or np.sum(np.diff(c)[jumps]) < n:
+            fallback.append(i)
+            continue
+        k = c[jumps]  # roots before each cell
+        keep = k < n
+        lo_all.append(grid[i, jumps[keep]])
+        up_all.append(grid[i, jumps[keep] + 1])
+        who.append(np.full(int(keep.sum()), i))
+        which.append(k[keep])
+    if lo_all:
+        lo, up = np.concatenate(lo_all), np.concatenate(up_all)
+        w, k = np.concatenate(who), np.concatenate(which)
+        dd = tuple(dims[w, j] for j in range(4))
+        key = "Df" if hub == "free" else "Dc"
+        roots = refine_brackets(lambda x: characteristic_real(x, *dd)[key], lo, up)
+        lam[w, k] = roots
+    for i in fallback:
+        lam[i] = natural_lambdas(systems[i].dimensionless, n, hub)
+    return wref[:, None] * lam**2
+
+
+# ---------------------------------------------------------------------- sensitivities
+def _ratio_derivatives(s: HubBeam) -> tuple[FArray, FArray]:
+    """∂d/∂p (4 × fields) and ∂ω_ref/∂p (fields) in closed form, for the SMOOTH fields."""
+    r, L, rho = s.hub_radius, s.length, s.linear_density
+    rl, rl3 = rho * L, rho * L**3
+    _, mh, jh, hh = s.dimensionless
+    w = s.frequency_scale
+    idx = {f: i for i, f in enumerate(SMOOTH)}
+    dd = np.zeros((4, len(SMOOTH)))
+    dw = np.zeros(len(SMOOTH))
+    dd[0, idx["hub_radius"]] = 1.0 / L
+    dd[0, idx["length"]] = -r / L**2
+    dd[1, idx["tip_mass"]] = 1.0 / rl
+    dd[1, idx["linear_density"]] = -mh / rho
+    dd[1, idx["length"]] = -mh / L
+    dd[2, idx["tip_inertia"]] = 1.0 / rl3
+    dd[2, idx["linear_density"]] = -jh / rho
+    dd[2, idx["length"]] = -3.0 * jh / L
+    dd[3, idx["hub_inertia"]] = 1.0 / rl3
+    dd[3, idx["linear_density"]] = -hh / rho
+    dd[3, idx["length"]] = -3.0 * hh / L
+    dw[idx["youngs_modulus"]] = w / (2.0 * s.youngs_modulus)
+    dw[idx["area_moment"]] = w / (2.0 * s.area_moment)
+    dw[idx["linear_density"]] = -w / (2.0 * rho)
+    dw[idx["length"]] = -2.0 * w / L
+    return dd, dw
+
+
+def frequency_sensitivities(system: HubBeam, n: int, hub: Hub = "free") -> FArray:
+    """``∂ω_k/∂p`` (rad/s per unit of p) for the first n modes and every smooth field.
+
+    Parameters
+    ----------
+    system
+        A single-appendage system (the undamped frequencies are differentiated).
+    n
+        Modes (≥ 1).
+    hub
+        ``"free"`` or ``"clamped"``.
+
+    Returns
+    -------
+    ndarray
+        Shape ``(n, len(SMOOTH))``, columns in the order of :data:`SMOOTH`.
+    """
+    n, hub = check_count(n), check_hub(hub)
+    if system.appendages != 1:
+        raise ValueError("frequency_sensitivities is for one appendage (appendages = 1)")
+    dims = np.array(system.dimensionless)
+    w = system.frequency_scale
+    lam = np.sqrt(ExactModel(system.undamped()).natural_frequencies(n, hub) / w)
+    h = 1e-30
+
+    def delta(x: Any, d: Any) -> Any:
+        return characteristic_analytic(x, d, hub)
+
+    # complex step: Δ is analytic in λ and in the ratios; Im Δ(x + ih)/h = ∂Δ to rounding
+    dl = np.imag(delta(lam + 1j * h, tuple(dims.astype(complex)))) / h
+    dd_partial = np.empty((n, 4))
+    for j in range(4):
+        d = dims.astype(complex)
+        d[j] += 1j * h
+        dd_partial[:, j] = np.imag(delta(lam.astype(complex), tuple(d))) / h
+    dd, dw = _ratio_derivatives(system)
+    dlam = -(dd_partial @ dd) / dl[:, None]  # (n, fields)
+    return np.asarray(lam[:, None] ** 2 * dw[None, :] + w * 2.0 * lam[:, None] * dlam)
+
+
+# ---------------------------------------------------------------------- the sweep
+@dataclass(frozen=True)
+class Quantity:
+    """One thing computed at every point of a sweep.
+
+    Parameters
+    ----------
+    name
+        Variable name in the result.
+    compute
+        ``compute(system) -> array`` (one system); per-mode quantities return shape (n,).
+    dims
+        Extra dimensions of its result (``("mode",)`` or ``()``).
+    units
+        Units, for ``attrs``.
+    """
+
+    name: str
+    compute: Callable[[HubBeam], Any]
+    dims: tuple[str, ...] = ()
+    units: str = ""
+
+
+@dataclass(frozen=True)
+class _Standard:
+    """A named quantity as a picklable callable (executors send it to other processes)."""
+
+    name: str
+    n: int
+    law: Any = None
+    s: complex | None = None
+
+    def __call__(self, sy: HubBeam) -> Any:
+        name, n = self.name, self.n
+        if name in ("omega", "omega_clamped"):
+            hub: Hub = "free" if name == "omega" else "clamped"
+            return ExactModel(sy.undamped()).natural_frequencies(n, hub)
+        if name == "poles":
+            return ExactModel(sy).poles(n)
+        if name == "damping_ratio":
+            return ExactModel(sy).pole_table(n).damping_ratio
+        if name == "hub_angle_at_s":
+            return ExactModel(sy).hub_angle(complex(self.s))  # type: ignore[arg-type]
+        loop = ExactModel(sy).closed_loop(self.law)
+        if name == "closed_loop_poles":
+            return loop.poles(n)
+        if name == "closed_loop_damping":
+            return loop.damping(n).damping_ratio
+        m = loop.margins()
+        return 20.0 * np.log10(m.gain_margin) if name == "gain_margin_db" else m.phase_margin
+
+
+_UNITS = {
+    "omega": ("rad/s", True),
+    "omega_clamped": ("rad/s", True),
+    "poles": ("rad/s", True),
+    "damping_ratio": ("", True),
+    "closed_loop_poles": ("rad/s", True),
+    "closed_loop_damping": ("", True),
+    "gain_margin_db": ("dB", False),
+    "phase_margin_deg": ("deg", False),
+    "hub_angle_at_s": ("rad per unit torque", False),
+}
+
+
+def standard_quantities(
+    names: Iterable[str],
+    n_modes: int = 5,
+    controller: ControllerLike | None = None,
+    s: complex | None = None,
+) -> list[Quantity]:
+    """Quantities by name.
+
+    ``"omega"`` / ``"omega_clamped"`` (undamped frequencies, (mode,)), ``"poles"`` (damped
+    poles, complex, (mode,)), ``"damping_ratio"`` ((mode,)), ``"closed_loop_poles"`` and
+    ``"closed_loop_damping"`` (need ``controller``; (mode,)), ``"gain_margin_db"``,
+    ``"phase_margin_deg"`` (need ``controller``), ``"hub_angle_at_s"`` (needs ``s``).
+
+    Parameters
+    ----------
+    names
+        Quantity names (above).
+    n_modes
+        Modes or poles per point.
+    controller
+        A control law for the closed-loop quantities (hub angle and rate sensed).
+    s
+        The Laplace variable for ``"hub_angle_at_s"`` (rad/s).
+    """
+    n = check_count(n_modes, "n_modes")
+    law = as_controller(controller) if controller is not None else None
+    out: list[Quantity] = []
+    for name in names:
+        if name not in _UNITS:
+            raise ValueError(f"unknown quantity {name!r}: choose from {', '.join(_UNITS)}")
+        needs_law = name.startswith("closed_loop") or name.endswith(("_db", "_deg"))
+        if needs_law and law is None:
+            raise ValueError(f"quantity {name!r} needs a controller (controller=PD(...))")
+        if name == "hub_angle_at_s" and s is None:
+            raise ValueError("quantity 'hub_angle_at_s' needs s (rad/s)")
+        units, per_mode = _UNITS[name]
+        fn = _Standard(name, n, law, None if s is None else complex(s))
+        out.append(Quantity(name, fn, ("mode",) if per_mode else (), units))
+    return out
+
+
+def _run_chunk(systems: list[HubBeam], quantities: list[Quantity]) -> list[list[Any]]:
+    return [[np.asarray(q.compute(s)) for q in quantities] for s in systems]
+
+
+def sweep(
+    base: HubBeam,
+    vary: Mapping[str, ArrayLike] | None = None,
+    points: Sequence[Mapping[str, float]] | None = None,
+    quantities: Sequence[str | Quantity] = ("omega",),
+    n_modes: int = 5,
+    controller: ControllerLike | None = None,
+    s: complex | None = None,
+    executor: Executor | None = None,
+    chunk: int = 16,
+    progress: bool = False,
+) -> Any:
+    """Compute quantities over a grid (``vary``) or a list (``points``) of systems.
+
+    Parameters
+    ----------
+    base
+        The system every point starts from.
+    vary
+        ``{field: values}``: the outer product of the values (one dimension per field).
+    points
+        Instead of a grid, a list of ``{field: value}`` (a ``point`` dimension), e.g. a random
+        sample (see :func:`uncertainty`).
+    quantities
+        Names (see :func:`standard_quantities`) or :class:`Quantity` objects.
+    n_modes
+        Modes or poles per point.
+    controller
+        The control law for closed-loop quantities.
+    s
+        The Laplace variable for ``"hub_angle_at_s"``.
+    executor
+        A :class:`concurrent.futures.Executor` (threads, processes, or a
+        ``dask.distributed.Client(...).get_executor()``); ``None`` runs serially. The
+        frequencies of single-appendage systems are always vectorised in this process.
+    chunk
+        Systems per task handed to the executor.
+    progress
+        Show a progress bar (tqdm, where installed) when the sweep takes over a second.
+
+    Returns
+    -------
+    xarray.Dataset
+        The quantities, the varied fields as coordinates, units in ``attrs``.
+
+    Examples
+    --------
+    >>> from flexhub import HubBeam, sweep
+    >>> ds = sweep(HubBeam.paper(), {"tip_mass": [0.0, 0.1569]}, quantities=["omega"],
+    ...            n_modes=2)
+    >>> ds["omega"].shape, round(float(ds["omega"][1, 0]), 4)
+    ((2, 2), 5.5313)
+    """
+    xr = _xarray()
+    if (vary is None) == (points is None):
+        raise ValueError("give exactly one of vary={field: values} or points=[{field: v}, ...]")
+    if vary is not None:
+        names = list(vary)
+        axes = [np.asarray(vary[f]) for f in names]
+        for f, a in zip(names, axes, strict=True):
+            if f not in FIELDS:
+                raise ValueError(f"cannot vary {f!r}: choose from {', '.join(FIELDS)}")
+            if a.ndim != 1 or a.size == 0:
+                raise ValueError(f"vary[{f!r}] must be a non-empty 1-D list of values")
+        combos = [dict(zip(names, vals, strict=True)) for vals in itertools.product(*axes)]
+        shape = tuple(a.size for a in axes)
+        dims: tuple[str, ...] = tuple(names)
+        coords: dict[str, Any] = {f: a for f, a in zip(names, axes, strict=True)}
+    else:
+        assert points is not None
+        combos = [dict(p) for p in points]
+        if not combos:
+            raise ValueError("points must hold at least one point")
+        for p in combos:
+            for f in p:
+                if f not in FIELDS:
+                    raise ValueError(f"cannot vary {f!r}: choose from {', '.join(FIELDS)}")
+        shape = (len(combos),)
+        dims = ("point",)
+        keys = sorted({f for p in combos for f in p})
+        coords = {
+            f: ("point", np.array([p.get(f, getattr(base, f)) for p in combos])) for f in keys
+        }
+    systems = [base.replace(**_typed(c)) for c in combos]
+    qs = [q if isinstance(q, Quantity) else None for q in quantities]
+    named = [q for q in quantities if not isinstance(q, Quantity)]
+    std = iter(standard_quantities(named, n_modes, controller, s))
+    qlist = [q if q is not None else next(std) for q in qs]
+    results: dict[str, Any] = {}
+    fast = [q for q in qlist if q.name in ("omega", "omega_clamped")]
+    slow = [q for q in qlist if q not in fast]
+    single = all(sy.appendages == 1 for sy in systems)
+    for q in fast:
+        if single:
+            hub: Hub = "free" if q.name == "omega" else "clamped"
+            results[q.name] = frequencies_many(systems, n_modes, hub)
+        else:
+            slow.append(q)
+    if slow:
+        per = _compute(systems, slow, executor, chunk, progress)
+        for j, q in enumerate(slow):
+            results[q.name] = np.stack([np.asarray(r[j]) for r in per])
+    data = {}
+    for q in qlist:
+        arr = results[q.name]
+        data[q.name] = (dims + q.dims, arr.reshape(shape + arr.shape[1:]), {"units": q.units})
+    ds = xr.Dataset(data, coords=coords)
+    if any(d == "mode" for q in qlist for d in q.dims):
+        ds = ds.assign_coords(mode=np.arange(1, n_modes + 1))
+    ds.attrs["base_system"] = repr(base)
+    ds.attrs["units"] = base.units
+    return ds
+
+
+def _typed(c: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: (int(v) if k == "appendages" else float(v)) for k, v in c.items()}
+
+
+def _compute(
+    systems: list[HubBeam],
+    quantities: list[Quantity],
+    executor: Executor | None,
+    chunk: int,
+    progress: bool,
+) -> list[list[Any]]:
+    chunks = [systems[i : i + chunk] for i in range(0, len(systems), chunk)]
+    bar = _bar(len(chunks)) if progress else None
+    out: list[list[Any]] = []
+    try:
+        if executor is None:
+            for c in chunks:
+                out += _run_chunk(c, quantities)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            futures = [executor.submit(_run_chunk, c, quantities) for c in chunks]
+            for f in futures:
+                out += f.result()
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return out
+
+
+def _bar(total: int) -> Any:
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="chunk", delay=1.0, desc="flexhub sweep")
+
+
+# ---------------------------------------------------------------------- uncertainty
+def uncertainty(
+    base: HubBeam,
+    distributions: Mapping[str, tuple[str, float, float]],
+    n_samples: int = 200,
+    n_modes: int = 3,
+    seed: int = 0,
+    executor: Executor | None = None,
+) -> Any:
+    """Distribution of the first frequencies under independent uncertain fields.
+
+    Monte Carlo through :func:`sweep` beside the first-order (sensitivity) estimate
+    ``σ_k² = Σ_p (∂ω_k/∂p)² σ_p²`` and ``mean ≈ ω_k(base)``.
+
+    Parameters
+    ----------
+    base
+        The nominal system (its values are the means of normal fields).
+    distributions
+        ``{field: ("normal", mean, sd)}`` or ``{field: ("uniform", low, high)}``.
+    n_samples
+        Monte Carlo samples.
+    n_modes
+        Frequencies per sample.
+    seed
+        Seed of the random generator (numpy's default generator).
+    executor
+        As in :func:`sweep`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``omega`` over ``(point, mode)`` with the sampled fields as coordinates, and
+        ``mc_mean``, ``mc_std``, ``linear_mean``, ``linear_std`` over ``mode``.
+    """
+    rng = np.random.default_rng(seed)
+    n = check_count(n_samples, "n_samples")
+    draws: dict[str, FArray] = {}
+    sd: dict[str, float] = {}
+    centre: dict[str, float] = {}
+    for f, spec in distributions.items():
+        if f not in SMOOTH:
+            raise ValueError(f"uncertain field {f!r} must be one of {', '.join(SMOOTH)}")
+        kind, a, b = spec
+        if kind == "normal":
+            if not b >= 0:
+                raise ValueError(f"{f}: the standard deviation must be >= 0, got {b!r}")
+            draws[f], sd[f], centre[f] = rng.normal(a, b, n), float(b), float(a)
+        elif kind == "uniform":
+            if not b > a:
+                raise ValueError(f"{f}: uniform needs low < high, got {a!r}, {b!r}")
+            draws[f], sd[f] = rng.uniform(a, b, n), float((b - a) / np.sqrt(12.0))
+            centre[f] = 0.5 * (a + b)
+        else:
+            raise ValueError(f"{f}: distribution must be 'normal' or 'uniform', got {kind!r}")
+    points = [{f: float(draws[f][i]) for f in draws} for i in range(n)]
+    ds = sweep(base, points=points, quantities=["omega"], n_modes=n_modes, executor=executor)
+    nominal = base.replace(**centre)
+    sens = frequency_sensitivities(nominal, n_modes)
+    cols = [SMOOTH.index(f) for f in draws]
+    var = np.sum((sens[:, cols] * np.array([sd[f] for f in draws])[None, :]) ** 2, axis=1)
+    w0 = ExactModel(nominal).natural_frequencies(n_modes)
+    ds["mc_mean"] = ("mode", ds["omega"].mean("point").values, {"units": "rad/s"})
+    ds["mc_std"] = ("mode", ds["omega"].std("point", ddof=1).values, {"units": "rad/s"})
+    ds["linear_mean"] = ("mode", w0, {"units": "rad/s"})
+    ds["linear_std"] = ("mode", np.sqrt(var), {"units": "rad/s"})
+    return ds
