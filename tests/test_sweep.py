@@ -118,3 +118,62 @@ def test_bad_sweeps_say_why():
         sweep(P)
     with pytest.raises(ValueError, match="tip_mass"):
         sweep(P, {"tip_mass": [-1.0]})
+
+
+def test_cli_sweep_csv_json_netcdf_plot_and_errors(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = str(Path(sys.executable).with_name("flexhub"))
+
+    def run(*a):
+        return subprocess.run([exe, "sweep", *a], capture_output=True, text=True, timeout=300)
+
+    proc = run(
+        "--vary",
+        "tip_mass=0:1:3",
+        "--vary",
+        "length=2:8:2",
+        "--quantity",
+        "omega1",
+        "--quantity",
+        "omega2",
+        "--json",
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(proc.stdout)["rows"]
+    assert len(rows) == 6
+    m, L, w1, w2 = rows[3]
+    ref = ExactModel(P.replace(tip_mass=m, length=L)).natural_frequencies(2)
+    np.testing.assert_allclose([w1, w2], ref, rtol=1e-14)
+    out = run(
+        "--vary",
+        "tip_mass=0,0.5",
+        "--quantity",
+        "phase_margin_deg",
+        "--kp",
+        "20",
+        "--kd",
+        "30",
+        "--csv",
+        str(tmp_path / "s.csv"),
+        "--netcdf",
+        str(tmp_path / "s.nc"),
+        "--plot",
+        str(tmp_path / "s.png"),
+        "--quiet",
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "s.png").stat().st_size > 1000
+    back = xr.open_dataset(tmp_path / "s.nc", engine="scipy")
+    assert back["phase_margin_deg"].shape == (2,)
+    for bad, phrase in [
+        (("--vary", "colour=1:2:3"), "cannot vary"),
+        (("--vary", "tip_mass=0:1:3", "--quantity", "speed"), "--quantity"),
+        (("--vary", "tip_mass=0:1:3", "--quantity", "cl_zeta1"), "--kp"),
+        (("--vary", "tip_mass=a:b:3"), "not numbers"),
+        ((), "--vary"),
+    ]:
+        proc = run(*bad)
+        assert proc.returncode == 2 and phrase in proc.stderr and proc.stderr.count("\n") == 1

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import re
 import sys
 import tempfile
 import time
@@ -375,6 +376,100 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _vary(text: str) -> tuple[str, Any]:
+    """``field=lo:hi:n`` (n points, linear) or ``field=v1,v2,...``."""
+    name, sep, spec = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected FIELD=LO:HI:N or FIELD=V1,V2,...")
+    try:
+        if ":" in spec:
+            lo, hi, n = spec.split(":")
+            count = int(n)
+            if not 1 <= count <= 10_000:
+                raise argparse.ArgumentTypeError(f"{text!r}: N must lie in [1, 10000]")
+            return name, np.linspace(float(lo), float(hi), count)
+        return name, np.array([float(v) for v in spec.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: the values are not numbers") from None
+
+
+_QUANTITY = re.compile(
+    r"^(omega|omega_clamped|zeta|cl_zeta)(\d+)$|^(gain_margin_db|phase_margin_deg)$"
+)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .studies.sweep import sweep
+
+    if not args.vary:
+        raise UsageError("give at least one --vary FIELD=LO:HI:N")
+    wanted: list[tuple[str, str, int | None]] = []  # (column, dataset variable, mode)
+    names = {
+        "omega": "omega",
+        "omega_clamped": "omega_clamped",
+        "zeta": "damping_ratio",
+        "cl_zeta": "closed_loop_damping",
+    }
+    for q in args.quantity or ["omega1"]:
+        m = _QUANTITY.match(q)
+        if m is None:
+            raise UsageError(
+                f"--quantity {q!r}: use omegaK, omega_clampedK, zetaK, cl_zetaK (K a mode number) "
+                "or gain_margin_db, phase_margin_deg"
+            )
+        if m.group(3):
+            wanted.append((q, m.group(3), None))
+        else:
+            wanted.append((q, names[m.group(1)], int(m.group(2))))
+    n_modes = max([k for _, _, k in wanted if k] or [1])
+    needs_law = any(
+        v.startswith("closed_loop") or v.endswith(("_db", "_deg")) for _, v, _ in wanted
+    )
+    law = None
+    if needs_law:
+        if args.kp is None or args.kd is None:
+            raise UsageError("closed-loop quantities need --kp and --kd")
+        law = PD(args.kp, args.kd)
+    if args.plot:
+        _need_matplotlib("--plot")
+    ds = sweep(
+        _system(args),
+        dict(args.vary),
+        quantities=sorted({v for _, v, _ in wanted}),
+        n_modes=n_modes,
+        controller=law,
+        progress=not args.quiet,
+    )
+    cols = {}
+    for col, var, k in wanted:
+        da = ds[var] if k is None else ds[var].sel(mode=k)
+        cols[col] = da.drop_vars("mode", errors="ignore")
+    table = ds.drop_vars(list(ds.data_vars)).drop_dims("mode", errors="ignore")
+    table = table.assign(cols).to_dataframe()
+    if args.netcdf:
+        buf = io.BytesIO()
+        ds.assign(cols).to_netcdf(buf, engine="scipy")
+        _atomic_write(args.netcdf, data=buf.getvalue())
+    if args.plot:
+        fig = plotting.sweep_plot(ds.assign(cols), wanted[0][0])
+        _save_plot(fig, args.plot)
+    text = table.to_csv(float_format="%.17g")
+    if args.csv:
+        _atomic_write(args.csv, text)
+    if args.json:
+        print(
+            dumps(
+                {
+                    "columns": list(table.reset_index().columns),
+                    "rows": table.reset_index().to_numpy().tolist(),
+                }
+            )
+        )
+    elif not (args.csv or args.netcdf or args.plot):
+        print(text, end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="flexhub", description=__doc__.splitlines()[0] if __doc__ else None)
     p.add_argument("--version", action="version", version=f"flexhub {__version__}")
@@ -490,6 +585,30 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--size", type=_positive_int, default=None)
     sp.add_argument("--plot", metavar="FILE.png", default=None, help="poles and loop-gain plot")
     sp.set_defaults(func=cmd_loop)
+
+    sp = sub.add_parser("sweep", help="a design sweep over system fields")
+    common(sp)
+    sp.add_argument(
+        "--vary",
+        type=_vary,
+        action="append",
+        metavar="FIELD=LO:HI:N",
+        help="a field and its values (repeat for a grid)",
+    )
+    sp.add_argument(
+        "--quantity",
+        action="append",
+        metavar="NAME",
+        help="omegaK, omega_clampedK, zetaK, cl_zetaK, gain_margin_db, "
+        "phase_margin_deg (default omega1)",
+    )
+    sp.add_argument("--kp", type=_finite_float, default=None, help="PD gain (closed loop)")
+    sp.add_argument("--kd", type=_finite_float, default=None, help="PD rate gain (closed loop)")
+    sp.add_argument("--csv", metavar="FILE", default=None)
+    sp.add_argument("--netcdf", metavar="FILE.nc", default=None)
+    sp.add_argument("--plot", metavar="FILE.png", default=None, help="line or heat map")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sp.set_defaults(func=cmd_sweep)
     return p
 
 

@@ -579,3 +579,36 @@ def animate_slew(
     anim.save(path, writer=writer)
     plt.close(fig)
     return k
+
+
+def sweep_plot(ds: Any, name: str) -> Any:
+    """A line (one varied field) or a heat map (two) of ``ds[name]`` from :func:`flexhub.sweep`.
+
+    Parameters
+    ----------
+    ds
+        The sweep's :class:`xarray.Dataset`.
+    name
+        The variable to show (no ``mode`` dimension left).
+    """
+    import matplotlib.pyplot as plt
+
+    da = ds[name]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    units = da.attrs.get("units", "")
+    label = f"{name} ({units})" if units else name
+    if da.ndim == 1:
+        dim = da.dims[0]
+        ax.plot(da[dim].values, da.values, "o-")
+        ax.set_xlabel(dim)
+        ax.set_ylabel(label)
+    elif da.ndim == 2:
+        d0, d1 = da.dims
+        mesh = ax.pcolormesh(da[d1].values, da[d0].values, da.values, shading="nearest")
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(d1)
+        ax.set_ylabel(d0)
+    else:
+        raise ValueError(f"{name} has {da.ndim} dimensions: a plot shows one or two")
+    ax.set_title(f"flexhub sweep: {name}")
+    return fig
