@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel, inverse_square, output_names
+from ..lti.modal import ModalModel, inverse_square, output_names, real_scale
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
 from ..lti.time_response import (
@@ -376,12 +376,24 @@ class DiscreteModel(Model):
         b = np.zeros(m + self.ndof, dtype=complex)
         b[m] = 1.0
         out = np.empty(sb.size, dtype=complex)
+        wref = self.system.frequency_scale
+        far: NDArray[np.complex128] | None = None
         for i, si in enumerate(sb):
-            if si == 0:
-                if kind == "hub_angle":
-                    out[i] = complex(np.inf, 0.0)
+            z = abs(si) / wref
+            if z > 1e100:
+                # far above the model's spectrum: (K + s²M)q = e_θ gives q = M⁻¹e_θ/s²
+                if far is None:
+                    far = np.asarray(spla.spsolve(M, b[m:]), dtype=complex)
+                row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
+                out[i] = real_scale(inverse_square(np.array([si])), float((row @ far).real))[0]
+                continue
+            if z < 1e-7:
+                if kind == "hub_angle":  # the rigid double pole, to 1e-14
+                    out[i] = real_scale(
+                        inverse_square(np.array([si])), 1.0 / self.system.total_inertia
+                    )[0]
                     continue
-                si = 1e-7j * self.system.frequency_scale  # the static limit
+                si = 1e-7j * wref  # the fields' static limit (error ~1e-14)
             q = spla.spsolve(A0 + si**2 * Mpad, b)[m:]
             row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
             out[i] = row @ q
