@@ -255,6 +255,8 @@ FULL = {
     "defl_w": 10_000,
     "cl_poles": 100,
     "cl_elements": 100,
+    "sweep_grid": 100,
+    "sweep_dask": 40,
     "time_points": 10_000,
     "time_modes": 1000,
     "time_modes_ctrl": 100,
@@ -270,6 +272,8 @@ SMOKE = {
     "defl_w": 20,
     "cl_poles": 10,
     "cl_elements": 10,
+    "sweep_grid": 4,
+    "sweep_dask": 2,
     "time_points": 200,
     "time_modes": 20,
     "time_modes_ctrl": 10,
@@ -338,6 +342,19 @@ def markdown(res: dict[str, Any]) -> str:
         f"(linear interpolation across the jumps) | "
         f"{tr['control_seconds'] / tr['ours_seconds_same_model']:.3g}× |"
     )
+    sw = res["sweep"]
+    lines.append(
+        f"| 8. first 5 frequencies on a {sw['grid']} × {sw['grid']} grid (`flexhub.sweep`) | "
+        f"{sw['sweep_seconds']:.2f} s | Python loop over `replace(...)`: "
+        f"{sw['loop_seconds']:.2f} s | {sw['loop_seconds'] / sw['sweep_seconds']:.3g}× |"
+    )
+    if sw.get("dask_seconds") is not None:
+        lines.append(
+            f"| 8. damped poles, {sw['dask_points']} systems, local Dask cluster (2 workers) | "
+            f"{sw['dask_seconds']:.2f} s (+ {sw['dask_cluster_start_seconds']:.1f} s to start "
+            f"the cluster) | serial: {sw['serial_damped_seconds']:.2f} s | "
+            f"{sw['serial_damped_seconds'] / sw['dask_seconds']:.3g}× |"
+        )
     lines += [
         "",
         f"Closed-loop poles: {fb['ratio_to_one_evaluation']:.0f}× the cost of one evaluation "
@@ -352,6 +369,48 @@ def markdown(res: dict[str, Any]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def bench_sweep(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """8. First 5 frequencies over a k × k grid: vectorised sweep against the Python loop."""
+    k = sizes["sweep_grid"]
+    system = HubBeam.paper()
+    grid = {"tip_mass": np.linspace(0.0, 1.0, k), "length": np.linspace(2.0, 8.0, k)}
+    flexhub.sweep(system, {"tip_mass": [0.1]}, n_modes=5)  # import xarray before timing
+
+    def loop() -> Any:
+        return [
+            ExactModel(system.replace(tip_mass=m, length=L)).natural_frequencies(5)
+            for m in grid["tip_mass"]
+            for L in grid["length"]
+        ]
+
+    t_sweep = timeit(lambda: flexhub.sweep(system, grid, n_modes=5), repeat)
+    t_loop = timeit(loop, max(1, repeat // 3))
+    res: dict[str, Any] = {"grid": k, "sweep_seconds": t_sweep, "loop_seconds": t_loop}
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        res["dask_seconds"] = None
+        return res
+    small = {"tip_mass": np.linspace(0.0, 1.0, sizes["sweep_dask"]), "hub_viscous": [0.0, 1.0]}
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            t_start = time.perf_counter() - t0
+            ex = client.get_executor()
+            t_dask = timeit(
+                lambda: flexhub.sweep(system, small, quantities=["poles"], n_modes=3, executor=ex),
+                1,
+            )
+    t_serial = timeit(lambda: flexhub.sweep(system, small, quantities=["poles"], n_modes=3), 1)
+    res.update(
+        dask_points=2 * sizes["sweep_dask"],
+        dask_seconds=t_dask,
+        dask_cluster_start_seconds=t_start,
+        serial_damped_seconds=t_serial,
+    )
+    return res
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -370,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
         ("deflection", lambda: bench_deflection(sizes, repeat)),
         ("feedback", lambda: bench_feedback(sizes, repeat)),
         ("time", lambda: bench_time(sizes, repeat)),
+        ("sweep", lambda: bench_sweep(sizes, repeat)),
     ]
     for key, func in steps:
         print(f"running {key} ...", file=sys.stderr, flush=True)

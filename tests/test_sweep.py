@@ -67,20 +67,32 @@ def test_a_local_dask_cluster_gives_the_serial_numbers():
     xr.testing.assert_equal(serial, par)
 
 
-def test_sensitivities_match_high_order_finite_differences():
-    system = P.replace(hub_radius=0.5)
+@pytest.mark.parametrize("seed", range(5))
+def test_sensitivities_match_sixth_order_finite_differences(seed):
+    """Implicit differentiation against re-solved frequencies (independent), 1e-8 of the peak."""
+    rng = np.random.default_rng(seed)
+    system = P.replace(
+        tip_mass=rng.uniform(0, 1),
+        hub_radius=rng.uniform(0.1, 2),
+        length=rng.uniform(2, 8),
+        tip_inertia=rng.uniform(0, 0.05),
+        hub_inertia=rng.uniform(1, 20),
+    )
     sens = frequency_sensitivities(system, 4)
+    c = np.array([-1, 9, -45, 0, 45, -9, 1]) / 60.0
     for j, field in enumerate(SMOOTH):
         v = getattr(system, field)
-        h = 1e-3 * (v if v else 1.0)
+        h = 1e-3 * v
 
         def w(d, field=field, v=v):
             return ExactModel(system.replace(**{field: v + d})).natural_frequencies(4)
 
-        fd = (-w(2 * h) + 8 * w(h) - 8 * w(-h) + w(-2 * h)) / (12 * h)
-        scale = np.abs(fd).max() + 1e-300
-        assert np.abs(sens[:, j] - fd).max() < 1e-7 * scale + 1e-12, field
-    clamped = frequency_sensitivities(system, 3, "clamped")
+        fd = sum(ck * w(k * h) for ck, k in zip(c, range(-3, 4), strict=True) if ck) / h
+        assert np.abs(sens[:, j] - fd).max() < 1e-8 * np.abs(fd).max(), field
+
+
+def test_clamped_sensitivity_to_the_hub_inertia_is_zero():
+    clamped = frequency_sensitivities(P, 3, "clamped")
     assert np.all(clamped[:, SMOOTH.index("hub_inertia")] == 0)  # a clamped hub cannot feel it
 
 

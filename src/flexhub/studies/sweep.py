@@ -91,12 +91,29 @@ def frequencies_many(systems: Sequence[HubBeam], n: int, hub: Hub = "free") -> F
     hub
         ``"free"`` or ``"clamped"``.
     """
+    dims = np.array([s.dimensionless for s in systems]).reshape(-1, 4)  # (S, 4)
+    wref = np.array([s.frequency_scale for s in systems])
+    return frequencies_from_ratios(dims, wref, n, hub)
+
+
+def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free") -> FArray:
+    """:func:`frequencies_many` from the ratios ``(S, 4)`` and frequency scales ``(S,)``.
+
+    Parameters
+    ----------
+    dims
+        ``HubBeam.dimensionless`` of each system, shape (S, 4).
+    wref
+        ``HubBeam.frequency_scale`` of each system (rad/s), shape (S,).
+    n
+        Modes per system (≥ 1).
+    hub
+        ``"free"`` or ``"clamped"``.
+    """
     n, hub = check_count(n), check_hub(hub)
-    S = len(systems)
+    S = dims.shape[0]
     if S == 0:
         return np.zeros((0, n))
-    dims = np.array([s.dimensionless for s in systems])  # (S, 4)
-    wref = np.array([s.frequency_scale for s in systems])
     step = np.pi / 4
     hi = np.full(S, (n + 2) * np.pi)
     d4 = [dims[:, j] for j in range(4)]
@@ -109,29 +126,21 @@ def frequencies_many(systems: Sequence[HubBeam], n: int, hub: Hub = "free") -> F
     grid = np.linspace(0.0, 1.0, m)[None, :] * hi[:, None]  # (S, m), one row per system
     cnt = count_below(tuple(d[:, None] for d in d4), grid, hub)  # type: ignore[arg-type]
     lam = np.full((S, n), np.nan)
-    lo_all, up_all, who, which = [], [], [], []
-    fallback: list[int] = []
-    for i in range(S):
-        c = cnt[i]
-        jumps = np.flatnonzero(np.diff(c) > 0)
-        if np.any(np.diff(c)[jumps] > 1) or np.sum(np.diff(c)[jumps]) < n:
-            fallback.append(i)
-            continue
-        k = c[jumps]  # roots before each cell
-        keep = k < n
-        lo_all.append(grid[i, jumps[keep]])
-        up_all.append(grid[i, jumps[keep] + 1])
-        who.append(np.full(int(keep.sum()), i))
-        which.append(k[keep])
-    if lo_all:
-        lo, up = np.concatenate(lo_all), np.concatenate(up_all)
-        w, k = np.concatenate(who), np.concatenate(which)
-        dd = tuple(dims[w, j] for j in range(4))
+    d = np.diff(cnt, axis=1)
+    row, col = np.nonzero((d > 0) & (cnt[:, :-1] < n))
+    per_row = np.bincount(row, minlength=S)
+    # a system whose cells each hold one root, n of them: vectorised; else the one-system route
+    ok = (per_row == n) & ~np.any(d > 1, axis=1)
+    keep = ok[row]
+    row, col = row[keep], col[keep]
+    if row.size:
+        lo, up, k = grid[row, col], grid[row, col + 1], cnt[row, col]
+        dd = tuple(dims[row, j] for j in range(4))
         key = "Df" if hub == "free" else "Dc"
-        roots = refine_brackets(lambda x: characteristic_real(x, *dd)[key], lo, up)
-        lam[w, k] = roots
-    for i in fallback:
-        lam[i] = natural_lambdas(systems[i].dimensionless, n, hub)
+        lam[row, k] = refine_brackets(lambda x: characteristic_real(x, *dd)[key], lo, up)
+    fallback = np.flatnonzero(~ok)
+    for i in fallback.tolist():
+        lam[i] = natural_lambdas(tuple(dims[i]), n, hub)
     return wref[:, None] * lam**2
 
 
@@ -396,7 +405,13 @@ def sweep(
         coords = {
             f: ("point", np.array([p.get(f, getattr(base, f)) for p in combos])) for f in keys
         }
-    systems = [base.replace(**_typed(c)) for c in combos]
+    # validate every value of every field before any work (a bad value names its field),
+    # then every combination's derived scales through the same checks, vectorised
+    for f in {f for c in combos for f in c}:
+        for v in np.unique([c[f] for c in combos if f in c]):
+            base.replace(**_typed({f: v}))
+    table = {f: np.array([c.get(f, getattr(base, f)) for c in combos], dtype=float) for f in FIELDS}
+    dims_all, wref_all = _ratios(table)
     qs = [q if isinstance(q, Quantity) else None for q in quantities]
     named = [q for q in quantities if not isinstance(q, Quantity)]
     std = iter(standard_quantities(named, n_modes, controller, s))
@@ -404,14 +419,15 @@ def sweep(
     results: dict[str, Any] = {}
     fast = [q for q in qlist if q.name in ("omega", "omega_clamped")]
     slow = [q for q in qlist if q not in fast]
-    single = all(sy.appendages == 1 for sy in systems)
+    single = bool(np.all(table["appendages"] == 1))
     for q in fast:
         if single:
             hub: Hub = "free" if q.name == "omega" else "clamped"
-            results[q.name] = frequencies_many(systems, n_modes, hub)
+            results[q.name] = frequencies_from_ratios(dims_all, wref_all, n_modes, hub)
         else:
             slow.append(q)
     if slow:
+        systems = [base.replace(**_typed(c)) for c in combos]
         per = _compute(systems, slow, executor, chunk, progress)
         for j, q in enumerate(slow):
             results[q.name] = np.stack([np.asarray(r[j]) for r in per])
@@ -425,6 +441,24 @@ def sweep(
     ds.attrs["base_system"] = repr(base)
     ds.attrs["units"] = base.units
     return ds
+
+
+def _ratios(table: Mapping[str, FArray]) -> tuple[FArray, FArray]:
+    """``HubBeam.dimensionless`` and ``frequency_scale`` of many systems, with its checks."""
+    L, rho = table["length"], table["linear_density"]
+    r, m, j, h = table["hub_radius"], table["tip_mass"], table["tip_inertia"], table["hub_inertia"]
+    with np.errstate(all="ignore"):
+        ei = table["youngs_modulus"] * table["area_moment"]
+        rl4 = rho * L**4
+        w = np.sqrt(ei / rl4)
+        dims = np.stack([r / L, m / (rho * L), j / (rho * L**3), h / (rho * L**3)], axis=1)
+    bad = ~(np.isfinite(w) & (w >= 1e-100) & (w <= 1e100) & (rl4 >= 1e-100) & (rl4 <= 1e100))
+    bad |= ~np.all(dims <= 1e8, axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        point = {f: float(table[f][i]) for f in ("length", "linear_density", "tip_mass")}
+        raise ValueError(f"point {i} ({point}) gives derived scales out of range (HubBeam)")
+    return dims, w
 
 
 def _typed(c: Mapping[str, Any]) -> dict[str, Any]:
