@@ -250,3 +250,27 @@ def test_bad_damping_and_appendage_inputs_name_the_field():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ExactModel(FOUR).natural_frequencies(2)  # undamped: no warning
+
+
+def test_cli_modes_of_a_damped_system_lists_its_poles(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    system = DAMPED["all_heavy_tip"]
+    f = tmp_path / "damped.toml"
+    fields = {k: v for k, v in dataclasses.asdict(system).items() if k not in ("name", "units")}
+    f.write_text("\n".join(f"{k} = {v!r}" for k, v in fields.items()) + "\n")
+    exe = str(Path(sys.executable).with_name("flexhub"))
+    proc = subprocess.run(
+        [exe, "modes", "--system", str(f), "--n", "4", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    p = np.array(out["poles_real"]) + 1j * np.array(out["poles_imag"])
+    np.testing.assert_allclose(p, ExactModel(system).poles(4), rtol=1e-14)
+    np.testing.assert_allclose(out["damping_ratios"], -p.real / np.abs(p), rtol=1e-14)

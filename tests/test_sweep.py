@@ -189,3 +189,24 @@ def test_cli_sweep_csv_json_netcdf_plot_and_errors(tmp_path):
     ]:
         proc = run(*bad)
         assert proc.returncode == 2 and phrase in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def test_slew_quantities_equal_the_single_system_response():
+    from flexhub import rest_to_rest
+
+    ds = sweep(
+        P,
+        {"tip_mass": [0.0, 0.3]},
+        quantities=["slew_peak_root_moment", "slew_residual_energy"],
+        slew=("bang-bang", 1.0, 10.0),
+    )
+    for k, m in enumerate([0.0, 0.3]):
+        sy = P.replace(tip_mass=m)
+        t = np.linspace(0.0, 15.0, 1501)
+        r = ExactModel(sy).forced_response(
+            t, rest_to_rest("bang-bang", 1.0, 10.0, sy.total_inertia), ("moment@0",)
+        )
+        assert float(ds["slew_peak_root_moment"][k]) == np.max(np.abs(r["moment@0"]))
+        assert float(ds["slew_residual_energy"][k]) == r.residual_energy
+    with pytest.raises(ValueError, match="needs slew"):
+        sweep(P, {"tip_mass": [0.0]}, quantities=["slew_peak_root_moment"])

@@ -171,6 +171,8 @@ def cmd_system(args: argparse.Namespace) -> int:
 def cmd_modes(args: argparse.Namespace) -> int:
     s = _system(args)
     model = _model(s, args.method, args.size)
+    if s.is_damped:
+        return _damped_modes(args, s, model)
     w = model.natural_frequencies(args.n, hub=args.hub)
     if args.json:
         print(
@@ -190,6 +192,35 @@ def cmd_modes(args: argparse.Namespace) -> int:
     print(f"{'mode':>5} {'omega (rad/s)':>18} {'f (Hz)':>16}")
     for k, v in enumerate(w, 1):
         print(f"{k:>5} {v:18.10g} {v / (2 * np.pi):16.10g}")
+    return 0
+
+
+def _damped_modes(args: argparse.Namespace, s: HubBeam, model: Model) -> int:
+    """A damped system: its poles, with natural frequency |p|, ζ and damped frequency."""
+    p = model.poles(args.n, hub=args.hub)
+    wn = np.abs(p)
+    zeta = -p.real / wn
+    if args.json:
+        print(
+            dumps(
+                {
+                    "poles_real": p.real.tolist(),
+                    "poles_imag": p.imag.tolist(),
+                    "natural_frequencies": wn.tolist(),
+                    "damping_ratios": zeta.tolist(),
+                    "units": "rad/s",
+                    "hub": args.hub,
+                    "method": args.method,
+                    "model": model.name,
+                    "system": s.name,
+                }
+            )
+        )
+        return 0
+    print(f"{model.name}, {args.hub} hub, {s.name}: damped poles (Im s >= 0, by |s|)")
+    print(f"{'pole':>5} {'Re s (rad/s)':>16} {'Im s (rad/s)':>16} {'|s| (rad/s)':>16} {'zeta':>12}")
+    for k, (pk, w, z) in enumerate(zip(p, wn, zeta, strict=True), 1):
+        print(f"{k:>5} {pk.real:16.10g} {pk.imag:16.10g} {w:16.10g} {z:12.6g}")
     return 0
 
 
@@ -506,7 +537,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_system)
 
     methods = ("exact", "assumed-modes", "fem")
-    sp = sub.add_parser("modes", help="natural frequencies in rad/s and Hz")
+    sp = sub.add_parser(
+        "modes", help="natural frequencies in rad/s and Hz (damped systems: their poles)"
+    )
     common(sp)
     sp.add_argument("--n", type=_positive_int, default=10, help="number of modes (10)")
     sp.add_argument("--hub", choices=("free", "clamped"), default="free")

@@ -42,6 +42,7 @@ from ..exact.functions import characteristic_analytic, characteristic_real
 from ..exact.modes import count_below, natural_lambdas
 from ..exact.transfer import ExactModel
 from ..feedback.controllers import ControllerLike, as_controller
+from ..lti.profiles import rest_to_rest
 from ..lti.roots import refine_brackets
 from ..model import Hub, check_count, check_hub
 from ..system import HubBeam
@@ -243,9 +244,12 @@ class _Standard:
     n: int
     law: Any = None
     s: complex | None = None
+    slew: tuple[str, float, float] | None = None
 
     def __call__(self, sy: HubBeam) -> Any:
         name, n = self.name, self.n
+        if name.startswith("slew_"):
+            return self._slew(sy)
         if name in ("omega", "omega_clamped"):
             hub: Hub = "free" if name == "omega" else "clamped"
             return ExactModel(sy.undamped()).natural_frequencies(n, hub)
@@ -263,6 +267,17 @@ class _Standard:
         m = loop.margins()
         return 20.0 * np.log10(m.gain_margin) if name == "gain_margin_db" else m.phase_margin
 
+    def _slew(self, sy: HubBeam) -> Any:
+        """A rest-to-rest slew sized on this system's rigid body, open loop, from rest."""
+        assert self.slew is not None
+        kind, angle, duration = self.slew
+        profile = rest_to_rest(kind, angle, duration, sy.total_inertia)
+        t = np.linspace(0.0, 1.5 * duration, 1501)
+        r = ExactModel(sy).forced_response(t, profile, ("moment@0",))
+        if self.name == "slew_peak_root_moment":
+            return np.max(np.abs(r["moment@0"]))
+        return r.residual_energy
+
 
 _UNITS = {
     "omega": ("rad/s", True),
@@ -274,6 +289,8 @@ _UNITS = {
     "gain_margin_db": ("dB", False),
     "phase_margin_deg": ("deg", False),
     "hub_angle_at_s": ("rad per unit torque", False),
+    "slew_peak_root_moment": ("torque", False),
+    "slew_residual_energy": ("energy", False),
 }
 
 
@@ -282,13 +299,16 @@ def standard_quantities(
     n_modes: int = 5,
     controller: ControllerLike | None = None,
     s: complex | None = None,
+    slew: tuple[str, float, float] | None = None,
 ) -> list[Quantity]:
     """Quantities by name.
 
     ``"omega"`` / ``"omega_clamped"`` (undamped frequencies, (mode,)), ``"poles"`` (damped
     poles, complex, (mode,)), ``"damping_ratio"`` ((mode,)), ``"closed_loop_poles"`` and
     ``"closed_loop_damping"`` (need ``controller``; (mode,)), ``"gain_margin_db"``,
-    ``"phase_margin_deg"`` (need ``controller``), ``"hub_angle_at_s"`` (needs ``s``).
+    ``"phase_margin_deg"`` (need ``controller``), ``"hub_angle_at_s"`` (needs ``s``),
+    ``"slew_peak_root_moment"`` and ``"slew_residual_energy"`` (need ``slew``: an open-loop
+    rest-to-rest slew sized on each system's rigid body, over 1.5 times its duration).
 
     Parameters
     ----------
@@ -300,6 +320,9 @@ def standard_quantities(
         A control law for the closed-loop quantities (hub angle and rate sensed).
     s
         The Laplace variable for ``"hub_angle_at_s"`` (rad/s).
+    slew
+        ``(profile, angle, duration)``, e.g. ``("bang-bang", 1.0, 10.0)``, for the slew
+        quantities (see :func:`flexhub.rest_to_rest`).
     """
     n = check_count(n_modes, "n_modes")
     law = as_controller(controller) if controller is not None else None
@@ -312,8 +335,10 @@ def standard_quantities(
             raise ValueError(f"quantity {name!r} needs a controller (controller=PD(...))")
         if name == "hub_angle_at_s" and s is None:
             raise ValueError("quantity 'hub_angle_at_s' needs s (rad/s)")
+        if name.startswith("slew_") and slew is None:
+            raise ValueError(f"quantity {name!r} needs slew=(profile, angle, duration)")
         units, per_mode = _UNITS[name]
-        fn = _Standard(name, n, law, None if s is None else complex(s))
+        fn = _Standard(name, n, law, None if s is None else complex(s), slew)
         out.append(Quantity(name, fn, ("mode",) if per_mode else (), units))
     return out
 
@@ -330,6 +355,7 @@ def sweep(
     n_modes: int = 5,
     controller: ControllerLike | None = None,
     s: complex | None = None,
+    slew: tuple[str, float, float] | None = None,
     executor: Executor | None = None,
     chunk: int = 16,
     progress: bool = False,
@@ -353,6 +379,8 @@ def sweep(
         The control law for closed-loop quantities.
     s
         The Laplace variable for ``"hub_angle_at_s"``.
+    slew
+        ``(profile, angle, duration)`` for the slew quantities.
     executor
         A :class:`concurrent.futures.Executor` (threads, processes, or a
         ``dask.distributed.Client(...).get_executor()``); ``None`` runs serially. The
@@ -414,7 +442,7 @@ def sweep(
     dims_all, wref_all = _ratios(table)
     qs = [q if isinstance(q, Quantity) else None for q in quantities]
     named = [q for q in quantities if not isinstance(q, Quantity)]
-    std = iter(standard_quantities(named, n_modes, controller, s))
+    std = iter(standard_quantities(named, n_modes, controller, s, slew))
     qlist = [q if q is not None else next(std) for q in qs]
     results: dict[str, Any] = {}
     fast = [q for q in qlist if q.name in ("omega", "omega_clamped")]
