@@ -34,6 +34,7 @@ from .report.files import OutputError, check_target, dumps, terminate_as_interru
 from .report.paper import compute
 from .report.write import write_report
 from .studies.convergence import convergence, make_model
+from .studies.sweep import sweep
 from .system import HubBeam
 
 
@@ -430,8 +431,6 @@ _QUANTITY = re.compile(
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .studies.sweep import sweep
-
     if not args.vary:
         raise UsageError("give at least one --vary FIELD=LO:HI:N")
     wanted: list[tuple[str, str, int | None]] = []  # (column, dataset variable, mode)
