@@ -39,6 +39,8 @@ _FIELDS: dict[str, tuple[str, bool]] = {
 }
 _OPTIONAL = {"tip_mass", "tip_inertia", "kelvin_voigt", "beam_viscous", "hub_viscous", "appendages"}
 _DAMPING = ("kelvin_voigt", "beam_viscous", "hub_viscous")
+#: Every numeric field of :class:`HubBeam`, in order.
+FIELD_NAMES = (*_FIELDS, "appendages")
 #: Most appendages allowed (a bound on the size of the assembled approximate models).
 MAX_APPENDAGES = 64
 _LABELS = {"name", "units"}
@@ -72,6 +74,77 @@ def _check_appendages(value: Any) -> int:
     if not 1 <= n <= MAX_APPENDAGES:
         raise ValueError(f"appendages = {value!r} is out of range: it must be {allowed}")
     return n
+
+
+def check_scales(v: Mapping[str, Any]) -> tuple[Any, Any]:
+    """Validate the derived scales of one system (scalars) or many (arrays of one shape).
+
+    Every computation works in the dimensionless form (``frequency_scale`` and the four
+    ratios of :attr:`HubBeam.dimensionless`), with the damping as ``τω_ref``, ``c/(ρω_ref)``
+    and ``c_h/(ρL³ω_ref)``. A system passes when EI, ρL⁴, J and the frequency scale are finite
+    and within 1e-100…1e100, the ratios r/L, m/(ρL), I_tip/(ρL³), I_hub/(ρL³) are at most
+    1e8, and the damping ratios at most 1e6: beyond those the boundary conditions of the tip
+    body swamp the beam's (ill-conditioning near 1e16) or the scales overflow.
+
+    Parameters
+    ----------
+    v
+        Every field of :class:`HubBeam` by name (floats, or numpy arrays for many systems).
+
+    Returns
+    -------
+    dims, frequency_scale
+        The ratios (shape ``(..., 4)``) and ``sqrt(EI/(ρL⁴))``.
+    """
+    f = {k: np.asarray(v[k], dtype=float) for k in (*_FIELDS, "appendages")}
+    L, rho, r = f["length"], f["linear_density"], f["hub_radius"]
+    with np.errstate(all="ignore"):
+        ei = f["youngs_modulus"] * f["area_moment"]
+        rl4 = rho * L**4
+        w = np.sqrt(ei / rl4)
+        J = f["hub_inertia"] + f["appendages"] * (
+            f["tip_mass"] * (r + L) ** 2 + f["tip_inertia"] + rho * ((r + L) ** 3 - r**3) / 3
+        )
+        rl3 = rho * L**3
+        dims = np.stack(
+            [r / L, f["tip_mass"] / (rho * L), f["tip_inertia"] / rl3, f["hub_inertia"] / rl3],
+            axis=-1,
+        )
+        checks = [
+            (f"the derived {what}", val, 1e-100, 1e100)
+            for what, val in (
+                ("bending stiffness EI", ei),
+                ("rho*L^4", rl4),
+                ("rigid-body inertia J", J),
+                ("frequency scale sqrt(EI/(rho L^4))", w),
+            )
+        ]
+        ratios = (
+            "hub_radius/length",
+            "tip_mass/(rho L)",
+            "tip_inertia/(rho L^3)",
+            "hub_inertia/(rho L^3)",
+        )
+        checks += [(f"the ratio {n}", dims[..., k], -np.inf, 1e8) for k, n in enumerate(ratios)]
+        checks += [
+            (f"the damping ratio {n}", val, -np.inf, 1e6)
+            for n, val in (
+                ("kelvin_voigt*frequency_scale", f["kelvin_voigt"] * w),
+                ("beam_viscous/(rho*frequency_scale)", f["beam_viscous"] / (rho * w)),
+                ("hub_viscous/(rho L^3 frequency_scale)", f["hub_viscous"] / (rl3 * w)),
+            )
+        ]
+    for what, val, lo, hi in checks:
+        bad = ~(np.isfinite(val) & (val >= lo) & (val <= hi))
+        if bad.any():
+            where = "" if bad.ndim == 0 else f" at point {int(np.flatnonzero(bad)[0])}"
+            x = float(val[bad][0]) if bad.ndim else float(val)
+            allowed = f"[{lo:g}, {hi:g}]" if np.isfinite(lo) else f"<= {hi:g}"
+            raise ValueError(
+                f"{what} = {x:.3g}{where} is out of range: it must lie in {allowed} "
+                "(check the units of the parameters)"
+            )
+    return dims, w
 
 
 @dataclass(frozen=True)
@@ -140,59 +213,10 @@ class HubBeam:
         for field, (_, positive) in _FIELDS.items():
             object.__setattr__(self, field, _check_number(field, getattr(self, field), positive))
         object.__setattr__(self, "appendages", _check_appendages(self.appendages))
-        self._check_scales()
+        check_scales({f: getattr(self, f) for f in FIELD_NAMES})
         for label in ("name", "units"):
             if not isinstance(getattr(self, label), str):
                 raise ValueError(f"{label} must be a string, got {getattr(self, label)!r}")
-
-    def _check_scales(self) -> None:
-        """Refuse systems whose derived scales the numerics cannot represent.
-
-        Every computation works in the dimensionless form (``frequency_scale`` and the four
-        ratios of :attr:`dimensionless`), with the damping as ``τω_ref``, ``c/(ρω_ref)`` and
-        ``c_h/(ρL³ω_ref)``. A system passes when EI, ρL⁴, J and the frequency scale are finite
-        and within 1e-100…1e100, the ratios r/L, m/(ρL), I_tip/(ρL³), I_hub/(ρL³) are at most
-        1e8, and the damping ratios at most 1e6: beyond those the boundary conditions of the
-        tip body swamp the beam's (ill-conditioning near 1e16) or the scales overflow.
-        """
-        L, rho = np.float64(self.length), np.float64(self.linear_density)
-        with np.errstate(all="ignore"):
-            r = np.float64(self.hub_radius)
-            J = self.hub_inertia + self.appendages * (
-                self.tip_mass * (r + L) ** 2 + self.tip_inertia + rho * ((r + L) ** 3 - r**3) / 3
-            )
-            ei = np.float64(self.youngs_modulus) * np.float64(self.area_moment)
-            scales = {
-                "bending stiffness EI": float(ei),
-                "rho*L^4": float(rho * L**4),
-                "rigid-body inertia J": float(J),
-                "frequency scale sqrt(EI/(rho L^4))": float(np.sqrt(ei / (rho * L**4))),
-            }
-        for what, v in scales.items():
-            if not (math.isfinite(v) and 1e-100 <= v <= 1e100):
-                raise ValueError(
-                    f"the derived {what} = {v:.3g} is out of range: it must lie in "
-                    "[1e-100, 1e100] (check the units of the parameters)"
-                )
-        names = (
-            "hub_radius/length",
-            "tip_mass/(rho L)",
-            "tip_inertia/(rho L^3)",
-            "hub_inertia/(rho L^3)",
-        )
-        for what, v in zip(names, self.dimensionless, strict=True):
-            if not v <= 1e8:
-                raise ValueError(f"the ratio {what} = {v:.3g} is out of range: it must be <= 1e8")
-        w = self.frequency_scale
-        rl3 = self.linear_density * self.length**3
-        damping = {
-            "kelvin_voigt*frequency_scale": self.kelvin_voigt * w,
-            "beam_viscous/(rho*frequency_scale)": self.beam_viscous / (self.linear_density * w),
-            "hub_viscous/(rho L^3 frequency_scale)": self.hub_viscous / (rl3 * w),
-        }
-        for what, v in damping.items():
-            if not v <= 1e6:
-                raise ValueError(f"the damping ratio {what} = {v:.3g} is out of range: <= 1e6")
 
     # ----------------------------------------------------------------- constructors
     @classmethod
@@ -220,7 +244,7 @@ class HubBeam:
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"system must be a mapping of field names, got {type(data).__name__}")
-        allowed = set(_FIELDS) | _LABELS | {"appendages"}
+        allowed = set(FIELD_NAMES) | _LABELS
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ValueError(
@@ -254,7 +278,7 @@ class HubBeam:
 
     def replace(self, **changes: Any) -> HubBeam:
         """Return a copy with some fields changed (validated like the original)."""
-        allowed = set(_FIELDS) | _LABELS | {"appendages"}
+        allowed = set(FIELD_NAMES) | _LABELS
         unknown = sorted(set(changes) - allowed)
         if unknown:
             raise ValueError(

@@ -22,13 +22,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..lti.modal import ModalModel, inverse_square, output_names, real_scale
+from ..lti.modal import ModalModel, inverse_square, output_names, real_scale, rigid_response
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
 from ..lti.time_response import (
     TimeResponse,
     check_times,
     pole_residue_response,
+    response_units,
 )
 from ..model import (
     FieldKind,
@@ -466,18 +467,14 @@ class DiscreteModel(Model):
         res = np.where(rate[:, None], res * lam[None, :], res)
         y = pole_residue_response(lam, res, np.ones(lam.size), np.zeros(len(outs)), torque, ta)
         if fo["rigid"] is not None:
-            rigid = ModalModel(self.system, [], [], _no_modes, fo["rigid"])
-            rr = rigid.forced_response(ta, torque, ("hub", "hub_rate"))
+            angle, rate = rigid_response(self.system, ta, torque, fo["rigid"])
             for j, o in enumerate(outs):
                 if o.kind == "hub_angle":
-                    y[j] += rr["hub_rate"] if o.rate else rr["hub"]
+                    y[j] += rate if o.rate else angle
         return TimeResponse(
             ta,
             {nm: y[j] for j, nm in enumerate(names)},
-            {
-                nm: o.units.replace(" per unit torque", "")
-                for nm, o in zip(names, outs, strict=True)
-            },
+            response_units(names, outs),
             torque(ta),
             self.name,
             int(lam.size // 2),
@@ -548,7 +545,3 @@ class DiscreteModel(Model):
 
 def _dense(a: Any) -> FArray:
     return np.asarray(a.toarray() if sp.issparse(a) else a, dtype=float)
-
-
-def _no_modes(kind: str, x: FArray) -> FArray:
-    return np.zeros((0, np.size(x)))

@@ -46,6 +46,7 @@ from ..lti.modal import (
     power_law_tail,
     real_scale,
     reciprocal,
+    rigid_response,
 )
 from ..lti.profiles import Profile
 from ..lti.roots import Certificate, CertificationError, PoleTable, certify_disk, polish
@@ -54,6 +55,7 @@ from ..lti.time_response import (
     TimeResponse,
     check_times,
     pole_residue_response,
+    response_units,
     until_bounded,
 )
 from ..model import (
@@ -898,9 +900,7 @@ class ExactModel(Model):
             y += lc[:, 1].real[:, None] * pole_residue_response(
                 np.zeros(1, complex), one, np.ones(1), np.zeros(1), torque, ta
             )
-            rigid = ModalModel(self.system, [], [], _no_modes, 1.0).forced_response(
-                ta, torque, ("hub",)
-            )["hub"]
+            rigid, _ = rigid_response(self.system, ta, torque, 1.0)
             y += lc[:, 0].real[:, None] * rigid[None, :]
             bounds = {
                 nm: power_law_tail(np.abs(w * res[j] / poles)) * tv for j, nm in enumerate(names)
@@ -912,10 +912,7 @@ class ExactModel(Model):
         return TimeResponse(
             ta,
             {nm: y[j] for j, nm in enumerate(names)},
-            {
-                nm: o.units.replace(" per unit torque", "")
-                for nm, o in zip(names, outs, strict=True)
-            },
+            response_units(names, outs),
             torque(ta),
             self.name,
             n,
@@ -1054,7 +1051,3 @@ def _union_shapes(
         np.array([r[4] for r in rows]),
         tuple(str(f) for f in fam),
     )
-
-
-def _no_modes(kind: str, x: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.zeros((0, np.size(x)))

@@ -69,7 +69,13 @@ from ..lti.roots import (
     count_zeros,
     polish,
 )
-from ..lti.time_response import TimeResponse, check_times, pole_residue_response, until_bounded
+from ..lti.time_response import (
+    TimeResponse,
+    check_times,
+    pole_residue_response,
+    response_units,
+    until_bounded,
+)
 from ..model import Model, Output, times_s
 from .controllers import Controller, ControllerLike, as_controller, sensor_list
 from .margins import Margins, margins
@@ -343,7 +349,7 @@ class ClosedLoop(ABC):
         return TimeResponse(
             t,
             {nm: y[j] for j, nm in enumerate(names)},
-            {nm: _ref_units(o) for nm, o in zip(names, outs, strict=True)},
+            response_units(names, outs),
             profile(t),
             self.name,
             n,
@@ -759,11 +765,6 @@ class ExactClosedLoop(ClosedLoop):
         rho = 0.25 * float(np.min(np.abs(poles)))
         pts = rho * np.exp(2j * np.pi * (np.arange(32) + 0.5) / 32)
         return np.array([np.mean(self.transfer(pts, o, source)) for o in outs])
-
-
-def _ref_units(o: Output) -> str:
-    """Units of a response to a profile: the output's own (the profile carries its units)."""
-    return o.units.replace(" per unit torque", "")
 
 
 __all__ = [

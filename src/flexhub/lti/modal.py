@@ -34,7 +34,7 @@ from ..model import (
 from ..system import HubBeam
 from .profiles import Profile
 from .statespace import StateSpaceModel
-from .time_response import TimeResponse, check_times, modal_response
+from .time_response import TimeResponse, check_times, modal_response, response_units
 
 ModeValues = Callable[[str, NDArray[np.float64]], NDArray[np.float64]]
 Static = Callable[[str, NDArray[np.float64] | None], NDArray[np.float64]]
@@ -318,9 +318,7 @@ class ModalModel(Model):
         )
         u = torque(ta)
         ys = {nm: y[i] + rows[i][1] * u for i, nm in enumerate(names)}
-        units = {
-            nm: o.units.replace(" per unit torque", "") for nm, o in zip(names, outs, strict=True)
-        }
+        units = response_units(names, outs)
         if want_energy:
             ys["energy"], units["energy"] = y[-1], "energy"
         if "energy" in items and len(items) == 1:
@@ -335,10 +333,7 @@ class ModalModel(Model):
         return TimeResponse(
             ta,
             ys,
-            {
-                nm: o.units.replace(" per unit torque", "")
-                for nm, o in zip(names, outs, strict=True)
-            },
+            {nm: units[nm] for nm in ys},
             u,
             self.name,
             int(self.omega.size),
@@ -417,6 +412,19 @@ def _check_zeta(damping: Any, n: int) -> Any:
             f"got shape {z.shape}"
         )
     return z
+
+
+def rigid_response(
+    system: HubBeam, t: NDArray[np.float64], torque: Profile, inertia: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Angle and rate of a rigid body of ``inertia`` driven by a profile from rest (exact)."""
+    rigid = ModalModel(system, [], [], _no_modes, inertia)
+    r = rigid.forced_response(t, torque, ("hub", "hub_rate"))
+    return r["hub"], r["hub_rate"]
+
+
+def _no_modes(kind: str, x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.zeros((0, np.size(x)))
 
 
 def power_law_tail(mag: NDArray[np.float64]) -> float:

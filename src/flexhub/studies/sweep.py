@@ -45,25 +45,12 @@ from ..feedback.controllers import ControllerLike, as_controller
 from ..lti.profiles import rest_to_rest
 from ..lti.roots import refine_brackets
 from ..model import Hub, check_count, check_hub
-from ..system import HubBeam
+from ..system import FIELD_NAMES, HubBeam, check_scales
 
 FArray = NDArray[np.float64]
 
-#: Fields a sweep may vary (the appendage count is an integer field, varied like the others).
-FIELDS = (
-    "hub_inertia",
-    "hub_radius",
-    "length",
-    "linear_density",
-    "youngs_modulus",
-    "area_moment",
-    "tip_mass",
-    "tip_inertia",
-    "kelvin_voigt",
-    "beam_viscous",
-    "hub_viscous",
-    "appendages",
-)
+#: Fields a sweep may vary: every numeric field of HubBeam.
+FIELDS = FIELD_NAMES
 #: Fields the undamped frequencies depend on smoothly (sensitivities are given for these).
 SMOOTH = FIELDS[:8]
 
@@ -439,7 +426,7 @@ def sweep(
         for v in np.unique([c[f] for c in combos if f in c]):
             base.replace(**_typed({f: v}))
     table = {f: np.array([c.get(f, getattr(base, f)) for c in combos], dtype=float) for f in FIELDS}
-    dims_all, wref_all = _ratios(table)
+    dims_all, wref_all = check_scales(table)
     qs = [q if isinstance(q, Quantity) else None for q in quantities]
     named = [q for q in quantities if not isinstance(q, Quantity)]
     std = iter(standard_quantities(named, n_modes, controller, s, slew))
@@ -469,24 +456,6 @@ def sweep(
     ds.attrs["base_system"] = repr(base)
     ds.attrs["units"] = base.units
     return ds
-
-
-def _ratios(table: Mapping[str, FArray]) -> tuple[FArray, FArray]:
-    """``HubBeam.dimensionless`` and ``frequency_scale`` of many systems, with its checks."""
-    L, rho = table["length"], table["linear_density"]
-    r, m, j, h = table["hub_radius"], table["tip_mass"], table["tip_inertia"], table["hub_inertia"]
-    with np.errstate(all="ignore"):
-        ei = table["youngs_modulus"] * table["area_moment"]
-        rl4 = rho * L**4
-        w = np.sqrt(ei / rl4)
-        dims = np.stack([r / L, m / (rho * L), j / (rho * L**3), h / (rho * L**3)], axis=1)
-    bad = ~(np.isfinite(w) & (w >= 1e-100) & (w <= 1e100) & (rl4 >= 1e-100) & (rl4 <= 1e100))
-    bad |= ~np.all(dims <= 1e8, axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        point = {f: float(table[f][i]) for f in ("length", "linear_density", "tip_mass")}
-        raise ValueError(f"point {i} ({point}) gives derived scales out of range (HubBeam)")
-    return dims, w
 
 
 def _typed(c: Mapping[str, Any]) -> dict[str, Any]:
