@@ -6,7 +6,15 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from flexhub import PD, ExactModel, HubBeam, frequency_sensitivities, sweep, uncertainty
+from flexhub import (
+    PD,
+    ExactModel,
+    HubBeam,
+    closed_loop_sensitivities,
+    frequency_sensitivities,
+    sweep,
+    uncertainty,
+)
 from flexhub.studies.sweep import SMOOTH
 
 xr = pytest.importorskip("xarray")
@@ -210,3 +218,121 @@ def test_slew_quantities_equal_the_single_system_response():
         assert float(ds["slew_residual_energy"][k]) == r.residual_energy
     with pytest.raises(ValueError, match="needs slew"):
         sweep(P, {"tip_mass": [0.0]}, quantities=["slew_peak_root_moment"])
+
+
+def _stencil(fn, v, h, forward):
+    """Sixth-order central or fourth-order forward difference of fn at v (independent route)."""
+    if forward:
+        c, ks = np.array([-25.0, 48.0, -36.0, 16.0, -3.0]) / 12.0, range(5)
+    else:
+        c, ks = np.array([-1, 9, -45, 0, 45, -9, 1]) / 60.0, range(-3, 4)
+    return sum(ck * fn(v + k * h) for ck, k in zip(c, ks, strict=True) if ck) / h
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_closed_loop_pole_sensitivities_match_re_solved_poles(seed):
+    """Implicit differentiation of F against differences of certified poles, 1e-8 of the peak."""
+    rng = np.random.default_rng(100 + seed)
+    system = P.replace(
+        tip_mass=rng.uniform(0.05, 1),
+        hub_radius=rng.uniform(0.1, 2),
+        length=rng.uniform(3, 6),
+        tip_inertia=rng.uniform(0.001, 0.05),
+        hub_inertia=rng.uniform(4, 20),
+    )
+    law = PD(rng.uniform(5, 30), rng.uniform(10, 40))
+    fields = SMOOTH[1:] if seed else SMOOTH  # the smooth set, in full on one system
+    poles, sens = closed_loop_sensitivities(system, law, 3, fields=fields)
+    for j, field in enumerate(fields):
+        v = getattr(system, field)
+
+        def s_of(x, field=field):
+            return ExactModel(system.replace(**{field: x})).closed_loop(law).poles(3)
+
+        fd = _stencil(s_of, v, 1e-3 * v, forward=False)
+        assert np.abs(sens[:, j] - fd).max() < 1e-8 * np.abs(fd).max(), field
+    np.testing.assert_allclose(poles, ExactModel(system).closed_loop(law).poles(3), rtol=1e-14)
+
+
+def test_closed_loop_sensitivities_to_damping_from_an_undamped_plant():
+    """At zero damping the step is one-sided; reference: re-solved poles, a 10x smaller step."""
+    law = PD(20.0, 30.0)
+    fields = ("kelvin_voigt", "beam_viscous", "hub_viscous")
+    poles, sens = closed_loop_sensitivities(P, law, 3, fields=fields)
+    steps = (1e-5 / np.abs(poles).max(), 1e-5 * P.linear_density * P.frequency_scale, 1e-4)
+    for j, (field, h) in enumerate(zip(fields, steps, strict=True)):
+
+        def s_of(x, field=field):
+            return ExactModel(P.replace(**{field: x})).closed_loop(law).poles(3)
+
+        fd = _stencil(s_of, 0.0, h, forward=True)
+        assert np.abs(sens[:, j] - fd).max() < 1e-6 * np.abs(fd).max(), field
+        assert np.all(fd.real < 0)  # damping moves every closed-loop pole to the left
+
+
+def test_a_zero_gain_pole_at_the_origin_has_zero_sensitivity_and_bad_fields_say_why():
+    poles, sens = closed_loop_sensitivities(P, PD(0.0, 10.0), 2, fields=("tip_mass",))
+    assert poles[0] == 0 and sens[0, 0] == 0
+    with pytest.raises(ValueError, match="field 'appendages' must be one of"):
+        closed_loop_sensitivities(P, PD(1.0, 1.0), 2, fields=("appendages",))
+
+
+def test_uncertainty_of_the_closed_loop_damping():
+    law = PD(20.0, 30.0)
+    ds = uncertainty(
+        P,
+        {"tip_mass": ("normal", 0.1569, 0.01), "hub_viscous": ("uniform", 0.0, 0.2)},
+        n_samples=120,
+        n_modes=3,
+        seed=2,
+        quantity="closed_loop_damping",
+        controller=law,
+    )
+    assert ds["closed_loop_damping"].dims == ("point", "mode")
+    k = 7
+    one = ExactModel(
+        P.replace(tip_mass=float(ds["tip_mass"][k]), hub_viscous=float(ds["hub_viscous"][k]))
+    )
+    zeta = one.closed_loop(law).damping(3).damping_ratio
+    np.testing.assert_allclose(ds["closed_loop_damping"][k], zeta, rtol=1e-12)
+    mc, lin = ds["mc_std"].values, ds["linear_std"].values
+    assert np.all(np.abs(mc / lin - 1) < 0.2)  # MC error of a std from 120 samples ≈ 6.5 %
+    with pytest.raises(ValueError, match="needs a controller"):
+        uncertainty(P, {"tip_mass": ("normal", 0.15, 0.01)}, quantity="closed_loop_damping")
+
+
+def test_cli_sweep_slew_quantities(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from flexhub import rest_to_rest
+
+    exe = str(Path(sys.executable).with_name("flexhub"))
+    args = ["--vary", "tip_mass=0.1,0.3", "--quantity", "slew_peak_root_moment"]
+    proc = subprocess.run(
+        [
+            exe,
+            "sweep",
+            *args,
+            "--angle",
+            "0.5",
+            "--duration",
+            "8",
+            "--profile",
+            "versine",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    m, peak = json.loads(proc.stdout)["rows"][1]
+    system = P.replace(tip_mass=m)
+    t = np.linspace(0.0, 12.0, 1501)
+    torque = rest_to_rest("versine", 0.5, 8.0, system.total_inertia)
+    r = ExactModel(system).forced_response(t, torque, ("moment@0",))
+    assert abs(peak - np.max(np.abs(r["moment@0"]))) <= 1e-12 * peak
+    bad = subprocess.run([exe, "sweep", *args], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "--angle" in bad.stderr and bad.stderr.count("\n") == 1

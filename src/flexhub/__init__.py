@@ -44,7 +44,8 @@ from .lti.statespace import StateSpaceModel
 from .lti.time_response import TimeResponse
 from .model import Model, ModeShapes, Output
 from .studies.convergence import ConvergenceResult, convergence
-from .studies.sweep import Quantity, frequency_sensitivities, sweep, uncertainty
+from .studies.sensitivity import closed_loop_sensitivities, frequency_sensitivities
+from .studies.sweep import Quantity, sweep, uncertainty
 from .system import HubBeam
 
 __all__ = [
@@ -82,6 +83,7 @@ __all__ = [
     "VersineAngle",
     "__version__",
     "closed_loop",
+    "closed_loop_sensitivities",
     "convergence",
     "frequency_sensitivities",
     "rest_to_rest",

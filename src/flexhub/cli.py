@@ -426,7 +426,8 @@ def _vary(text: str) -> tuple[str, Any]:
 
 
 _QUANTITY = re.compile(
-    r"^(omega|omega_clamped|zeta|cl_zeta)(\d+)$|^(gain_margin_db|phase_margin_deg)$"
+    r"^(omega|omega_clamped|zeta|cl_zeta)(\d+)$"
+    r"|^(gain_margin_db|phase_margin_deg|slew_peak_root_moment|slew_residual_energy)$"
 )
 
 
@@ -445,7 +446,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if m is None:
             raise UsageError(
                 f"--quantity {q!r}: use omegaK, omega_clampedK, zetaK, cl_zetaK (K a mode number) "
-                "or gain_margin_db, phase_margin_deg"
+                "or gain_margin_db, phase_margin_deg, slew_peak_root_moment, "
+                "slew_residual_energy"
             )
         if m.group(3):
             wanted.append((q, m.group(3), None))
@@ -460,6 +462,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.kp is None or args.kd is None:
             raise UsageError("closed-loop quantities need --kp and --kd")
         law = PD(args.kp, args.kd)
+    slew = None
+    if any(v.startswith("slew_") for _, v, _ in wanted):
+        if args.angle is None or args.duration is None:
+            raise UsageError("slew quantities need --angle and --duration (and --profile)")
+        slew = (args.profile, args.angle, args.duration)
     if args.plot:
         _need_matplotlib("--plot")
     ds = sweep(
@@ -468,6 +475,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         quantities=sorted({v for _, v, _ in wanted}),
         n_modes=n_modes,
         controller=law,
+        slew=slew,
         progress=not args.quiet,
     )
     cols = {}
@@ -632,7 +640,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="NAME",
         help="omegaK, omega_clampedK, zetaK, cl_zetaK, gain_margin_db, "
-        "phase_margin_deg (default omega1)",
+        "phase_margin_deg, slew_peak_root_moment, slew_residual_energy (default omega1)",
+    )
+    sp.add_argument("--angle", type=_finite_float, default=None, help="slew angle (rad)")
+    sp.add_argument("--duration", type=_positive_float, default=None, help="slew time (s)")
+    sp.add_argument(
+        "--profile",
+        choices=("bang-bang", "versine", "smooth"),
+        default="bang-bang",
+        help="rest-to-rest profile of the slew quantities (bang-bang)",
     )
     sp.add_argument("--kp", type=_finite_float, default=None, help="PD gain (closed loop)")
     sp.add_argument("--kd", type=_finite_float, default=None, help="PD rate gain (closed loop)")

@@ -18,13 +18,10 @@ computed system by system, in chunks handed to ``executor`` (any
 :class:`concurrent.futures.Executor`; a ``dask.distributed`` client's ``get_executor()``
 runs them on a cluster).
 
-Sensitivities
--------------
-``∂ω_k/∂p`` for every field p from the characteristic function by implicit
-differentiation: with Δ(λ; d) = 0 at the root (d the dimensionless ratios),
-``dλ/dp = −(Σ_j ∂Δ/∂d_j ∂d_j/∂p)/(∂Δ/∂λ)`` and ``ω = ω_ref λ²``. The partial derivatives of
-Δ are taken by the complex step (exact to rounding: Δ is analytic in λ and d), those of d and
-ω_ref in closed form.
+Sensitivities and uncertainty
+-----------------------------
+The derivatives are in :mod:`flexhub.studies.sensitivity`; :func:`uncertainty` puts them
+beside a Monte Carlo run of :func:`sweep`.
 """
 
 from __future__ import annotations
@@ -38,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..exact.functions import characteristic_analytic, characteristic_real
+from ..exact.functions import characteristic_real
 from ..exact.modes import count_below, natural_lambdas
 from ..exact.transfer import ExactModel
 from ..feedback.controllers import ControllerLike, as_controller
@@ -46,13 +43,17 @@ from ..lti.profiles import rest_to_rest
 from ..lti.roots import refine_brackets
 from ..model import Hub, check_count, check_hub
 from ..system import FIELD_NAMES, HubBeam, check_scales
+from .sensitivity import (
+    CONTINUOUS,
+    SMOOTH,
+    closed_loop_sensitivities,
+    frequency_sensitivities,
+)
 
 FArray = NDArray[np.float64]
 
 #: Fields a sweep may vary: every numeric field of HubBeam.
 FIELDS = FIELD_NAMES
-#: Fields the undamped frequencies depend on smoothly (sensitivities are given for these).
-SMOOTH = FIELDS[:8]
 
 
 def _xarray() -> Any:
@@ -130,74 +131,6 @@ def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free
     for i in fallback.tolist():
         lam[i] = natural_lambdas(tuple(dims[i]), n, hub)
     return wref[:, None] * lam**2
-
-
-# ---------------------------------------------------------------------- sensitivities
-def _ratio_derivatives(s: HubBeam) -> tuple[FArray, FArray]:
-    """∂d/∂p (4 × fields) and ∂ω_ref/∂p (fields) in closed form, for the SMOOTH fields."""
-    r, L, rho = s.hub_radius, s.length, s.linear_density
-    rl, rl3 = rho * L, rho * L**3
-    _, mh, jh, hh = s.dimensionless
-    w = s.frequency_scale
-    idx = {f: i for i, f in enumerate(SMOOTH)}
-    dd = np.zeros((4, len(SMOOTH)))
-    dw = np.zeros(len(SMOOTH))
-    dd[0, idx["hub_radius"]] = 1.0 / L
-    dd[0, idx["length"]] = -r / L**2
-    dd[1, idx["tip_mass"]] = 1.0 / rl
-    dd[1, idx["linear_density"]] = -mh / rho
-    dd[1, idx["length"]] = -mh / L
-    dd[2, idx["tip_inertia"]] = 1.0 / rl3
-    dd[2, idx["linear_density"]] = -jh / rho
-    dd[2, idx["length"]] = -3.0 * jh / L
-    dd[3, idx["hub_inertia"]] = 1.0 / rl3
-    dd[3, idx["linear_density"]] = -hh / rho
-    dd[3, idx["length"]] = -3.0 * hh / L
-    dw[idx["youngs_modulus"]] = w / (2.0 * s.youngs_modulus)
-    dw[idx["area_moment"]] = w / (2.0 * s.area_moment)
-    dw[idx["linear_density"]] = -w / (2.0 * rho)
-    dw[idx["length"]] = -2.0 * w / L
-    return dd, dw
-
-
-def frequency_sensitivities(system: HubBeam, n: int, hub: Hub = "free") -> FArray:
-    """``∂ω_k/∂p`` (rad/s per unit of p) for the first n modes and every smooth field.
-
-    Parameters
-    ----------
-    system
-        A single-appendage system (the undamped frequencies are differentiated).
-    n
-        Modes (≥ 1).
-    hub
-        ``"free"`` or ``"clamped"``.
-
-    Returns
-    -------
-    ndarray
-        Shape ``(n, len(SMOOTH))``, columns in the order of :data:`SMOOTH`.
-    """
-    n, hub = check_count(n), check_hub(hub)
-    if system.appendages != 1:
-        raise ValueError("frequency_sensitivities is for one appendage (appendages = 1)")
-    dims = np.array(system.dimensionless)
-    w = system.frequency_scale
-    lam = np.sqrt(ExactModel(system.undamped()).natural_frequencies(n, hub) / w)
-    h = 1e-30
-
-    def delta(x: Any, d: Any) -> Any:
-        return characteristic_analytic(x, d, hub)
-
-    # complex step: Δ is analytic in λ and in the ratios; Im Δ(x + ih)/h = ∂Δ to rounding
-    dl = np.imag(delta(lam + 1j * h, tuple(dims.astype(complex)))) / h
-    dd_partial = np.empty((n, 4))
-    for j in range(4):
-        d = dims.astype(complex)
-        d[j] += 1j * h
-        dd_partial[:, j] = np.imag(delta(lam.astype(complex), tuple(d))) / h
-    dd, dw = _ratio_derivatives(system)
-    dlam = -(dd_partial @ dd) / dl[:, None]  # (n, fields)
-    return np.asarray(lam[:, None] ** 2 * dw[None, :] + w * 2.0 * lam[:, None] * dlam)
 
 
 # ---------------------------------------------------------------------- the sweep
@@ -506,11 +439,17 @@ def uncertainty(
     n_modes: int = 3,
     seed: int = 0,
     executor: Executor | None = None,
+    quantity: str = "omega",
+    controller: ControllerLike | None = None,
 ) -> Any:
-    """Distribution of the first frequencies under independent uncertain fields.
+    """Distribution of the first frequencies, or of the closed-loop damping, under uncertainty.
 
     Monte Carlo through :func:`sweep` beside the first-order (sensitivity) estimate
-    ``σ_k² = Σ_p (∂ω_k/∂p)² σ_p²`` and ``mean ≈ ω_k(base)``.
+    ``σ_k² = Σ_p (∂q_k/∂p)² σ_p²`` and ``mean ≈ q_k(nominal)``. For ``"omega"`` the
+    derivatives are :func:`~flexhub.studies.sensitivity.frequency_sensitivities`; for
+    ``"closed_loop_damping"`` (ζ = −Re s/|s| of the first closed-loop poles) they follow from
+    :func:`~flexhub.studies.sensitivity.closed_loop_sensitivities` by
+    ``dζ = −(|s|² Re ds − Re s · Re(s̄ ds))/|s|³``.
 
     Parameters
     ----------
@@ -521,26 +460,36 @@ def uncertainty(
     n_samples
         Monte Carlo samples.
     n_modes
-        Frequencies per sample.
+        Frequencies (or closed-loop poles) per sample.
     seed
         Seed of the random generator (numpy's default generator).
     executor
         As in :func:`sweep`.
+    quantity
+        ``"omega"`` (free-hub natural frequencies, rad/s) or ``"closed_loop_damping"``
+        (needs ``controller``; hub angle and rate sensed).
+    controller
+        The control law for ``"closed_loop_damping"``.
 
     Returns
     -------
     xarray.Dataset
-        ``omega`` over ``(point, mode)`` with the sampled fields as coordinates, and
+        ``quantity`` over ``(point, mode)`` with the sampled fields as coordinates, and
         ``mc_mean``, ``mc_std``, ``linear_mean``, ``linear_std`` over ``mode``.
     """
+    if quantity not in ("omega", "closed_loop_damping"):
+        raise ValueError(f"quantity must be 'omega' or 'closed_loop_damping', got {quantity!r}")
+    if quantity == "closed_loop_damping" and controller is None:
+        raise ValueError("quantity 'closed_loop_damping' needs a controller (controller=PD(...))")
     rng = np.random.default_rng(seed)
     n = check_count(n_samples, "n_samples")
     draws: dict[str, FArray] = {}
     sd: dict[str, float] = {}
     centre: dict[str, float] = {}
+    allowed = SMOOTH if quantity == "omega" else CONTINUOUS
     for f, spec in distributions.items():
-        if f not in SMOOTH:
-            raise ValueError(f"uncertain field {f!r} must be one of {', '.join(SMOOTH)}")
+        if f not in allowed:
+            raise ValueError(f"uncertain field {f!r} must be one of {', '.join(allowed)}")
         kind, a, b = spec
         if kind == "normal":
             if not b >= 0:
@@ -554,14 +503,31 @@ def uncertainty(
         else:
             raise ValueError(f"{f}: distribution must be 'normal' or 'uniform', got {kind!r}")
     points = [{f: float(draws[f][i]) for f in draws} for i in range(n)]
-    ds = sweep(base, points=points, quantities=["omega"], n_modes=n_modes, executor=executor)
+    ds = sweep(
+        base,
+        points=points,
+        quantities=[quantity],
+        n_modes=n_modes,
+        executor=executor,
+        controller=controller,
+    )
     nominal = base.replace(**centre)
-    sens = frequency_sensitivities(nominal, n_modes)
-    cols = [SMOOTH.index(f) for f in draws]
-    var = np.sum((sens[:, cols] * np.array([sd[f] for f in draws])[None, :]) ** 2, axis=1)
-    w0 = ExactModel(nominal).natural_frequencies(n_modes)
-    ds["mc_mean"] = ("mode", ds["omega"].mean("point").values, {"units": "rad/s"})
-    ds["mc_std"] = ("mode", ds["omega"].std("point", ddof=1).values, {"units": "rad/s"})
-    ds["linear_mean"] = ("mode", w0, {"units": "rad/s"})
-    ds["linear_std"] = ("mode", np.sqrt(var), {"units": "rad/s"})
+    names = list(draws)
+    if quantity == "omega":
+        sens = frequency_sensitivities(nominal, n_modes)[:, [SMOOTH.index(f) for f in names]]
+        q0 = ExactModel(nominal).natural_frequencies(n_modes)
+        units = "rad/s"
+    else:
+        assert controller is not None
+        s0, ds_dp = closed_loop_sensitivities(nominal, controller, n_modes, fields=tuple(names))
+        a0 = np.abs(s0)[:, None]
+        sens = -(a0**2 * ds_dp.real - s0.real[:, None] * (np.conj(s0)[:, None] * ds_dp).real)
+        sens = sens / a0**3
+        q0 = -s0.real / np.abs(s0)
+        units = ""
+    var = np.sum((sens * np.array([sd[f] for f in names])[None, :]) ** 2, axis=1)
+    ds["mc_mean"] = ("mode", ds[quantity].mean("point").values, {"units": units})
+    ds["mc_std"] = ("mode", ds[quantity].std("point", ddof=1).values, {"units": units})
+    ds["linear_mean"] = ("mode", q0, {"units": units})
+    ds["linear_std"] = ("mode", np.sqrt(var), {"units": units})
     return ds
