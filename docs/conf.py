@@ -80,6 +80,9 @@ html_theme_options = {
 }
 html_sidebars = {"**": ["sidebar-nav-bs"]}
 html_show_sourcelink = False
+# matplotlib figures have white backgrounds: light by default (an empty default logs a console
+# error from the theme on a first visit, which the browser test catches)
+html_context = {"default_mode": "light"}
 
 
 # ---------------------------------------------------------------- docstrings

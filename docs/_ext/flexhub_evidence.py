@@ -81,7 +81,7 @@ def _fmt(v: Any) -> str:
     if isinstance(v, float) and (abs(v) < 1e-3 or abs(v) >= 1e4) and v != 0:
         mant, exp = f"{v:.1e}".split("e")
         return f"{mant} × 10{str(int(exp)).translate(_SUPERSCRIPT)}"
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
 def _config_inited(app: Any, config: Any) -> None:

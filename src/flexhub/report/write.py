@@ -395,15 +395,20 @@ def _html(blocks: list[Block], d: Path) -> str:
                 "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
                 for r in b[2]
             )
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+            body.append(
+                f'<div class="scroll"><table><thead><tr>{head}</tr></thead>'
+                f"<tbody>{rows}</tbody></table></div>"
+            )
     style = (
-        "body{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.45}"
+        "body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;"
+        "line-height:1.45;overflow-wrap:anywhere}.scroll{overflow-x:auto}"
         "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;"
         "padding:3px 7px;text-align:right}img{max-width:100%}figcaption{font-style:italic}"
         "pre{background:#f4f4f4;padding:8px;overflow-x:auto}"
     )
     return (
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>flexhub paper "
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'><title>flexhub paper "
         f"reproduction</title><style>{style}</style></head><body>"
         + "\n".join(body)
         + "</body></html>\n"
