@@ -392,3 +392,15 @@ def test_closed_loop_slew():
     np.testing.assert_allclose(out["outputs"]["hub"], want["hub"], rtol=1e-12, atol=1e-14)
     proc = run("slew", "--angle", "1", "--duration", "10", "--kp", "1", check=False)
     assert proc.returncode == 2 and "--kp and --kd" in proc.stderr
+
+
+def test_slew_animation_with_a_progress_bar_and_quiet(tmp_path):
+    gif = tmp_path / "slew.gif"
+    # the bar appears once a run has taken a second; an 80-frame GIF takes longer than that
+    proc = run("slew", "--angle", "1", "--duration", "10", "--animate", str(gif))
+    assert gif.stat().st_size > 10_000
+    assert "flexhub slew" in proc.stderr and "/81 [" in proc.stderr
+    proc = run(
+        "slew", "--angle", "1", "--duration", "10", "--csv", str(tmp_path / "s.csv"), "--quiet"
+    )
+    assert proc.stderr == ""

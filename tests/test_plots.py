@@ -62,7 +62,11 @@ def test_beam_snapshots_and_animation(tmp_path):
     assert np.hypot(x[0], y[0]) == pytest.approx(P.hub_radius)
     assert np.arctan2(y[0], x[0]) == pytest.approx(th, abs=1e-12)
     gif = tmp_path / "slew.gif"
-    k = plotting.animate_slew(m, prof, np.linspace(0, 12, 6), str(gif), fps=5)
+    calls = []
+    k = plotting.animate_slew(
+        m, prof, np.linspace(0, 12, 6), str(gif), fps=5, progress=lambda i, n: calls.append(n)
+    )
+    assert calls == [6] * 6  # one report per frame written: what the CLI's progress bar counts
     from PIL import Image
 
     with Image.open(gif) as im:

@@ -332,8 +332,35 @@ def cmd_loop(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stage_bar(total: int, desc: str, quiet: bool) -> Any:
+    """A tqdm bar on stderr that shows only once a run has taken a second (none if quiet or
+    tqdm is not installed)."""
+    if quiet:
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, delay=1.0, desc=desc, unit="step", leave=False, file=sys.stderr)
+
+
 def cmd_slew(args: argparse.Namespace) -> int:
     s = _system(args)
+    n_frames = 80
+    stages = 1 + bool(args.plot) + bool(args.csv) + (n_frames if args.animate else 0)
+    bar = _stage_bar(stages, "flexhub slew", args.quiet)
+    try:
+        return _slew(args, s, bar, n_frames)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _slew(args: argparse.Namespace, s: HubBeam, bar: Any, n_frames: int) -> int:
+    def step(k: int = 1) -> None:
+        if bar is not None:
+            bar.update(k)
+
     model = _model(s, args.method, args.size)
     t_end = args.t_end if args.t_end is not None else 1.5 * args.duration
     t = np.linspace(0.0, t_end, args.num)
@@ -352,12 +379,15 @@ def cmd_slew(args: argparse.Namespace) -> int:
     else:
         profile = rest_to_rest(args.profile, args.angle, args.duration, s.total_inertia)
         resp = model.forced_response(t, profile, outputs)
+    step()
     if args.plot:
         _need_matplotlib("--plot")
         fig = plotting.time_plot(resp)[0]
         _save_plot(fig, args.plot)
+        step()
     if args.csv:
         _atomic_write(args.csv, resp.to_csv())
+        step()
     if args.animate:
         _need_matplotlib("--animate")
         if args.kp is not None:
@@ -365,8 +395,8 @@ def cmd_slew(args: argparse.Namespace) -> int:
         suffix = Path(args.animate).suffix.lower() or ".gif"
         with tempfile.TemporaryDirectory() as tmp:
             movie = Path(tmp) / f"slew{suffix}"
-            frames = np.linspace(0.0, t_end, 80)
-            plotting.animate_slew(model, profile, frames, str(movie))
+            frames = np.linspace(0.0, t_end, n_frames)
+            plotting.animate_slew(model, profile, frames, str(movie), progress=lambda i, n: step())
             _atomic_write(args.animate, data=movie.read_bytes())
     if args.json:
         print(resp.to_json())
@@ -605,6 +635,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--tol", type=_positive_float, default=1e-6, help="exact model tolerance")
     sp.add_argument("--kp", type=_finite_float, default=None, help="hub PD: closed-loop slew")
     sp.add_argument("--kd", type=_finite_float, default=None, help="hub PD rate gain")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.add_argument("--method", choices=methods, default="exact")
     sp.add_argument("--size", type=_positive_int, default=None)
     sp.add_argument("--csv", metavar="FILE", default=None, help="write t, torque, outputs")

@@ -262,7 +262,83 @@ def exp_grid(lam: CArray, sig: FArray) -> CArray:
     return np.exp(np.outer(lam, sig))
 
 
-def _blocks(profile: Profile, t: FArray) -> Any:
+def _uniform(sig: FArray) -> float | None:
+    """The spacing of σ if it is a uniform grid (to the rounding of σ itself), else None."""
+    if sig.size <= 8:
+        return None
+    d = np.diff(sig)
+    if d[0] > 0 and np.all(np.abs(d - d[0]) <= 64 * np.finfo(float).eps * abs(sig[-1])):
+        return float((sig[-1] - sig[0]) / (sig.size - 1))
+    return None
+
+
+_SUB = 64  # times per sub-block of the factorised exponential grid
+
+
+def _factorised_output(
+    lam: CArray, pieces: list[Piece], sig: FArray, w_e: NDArray[Any], w_j: NDArray[Any]
+) -> FArray | None:
+    """``Im(w_e e^{λσ} + w_j J(σ))`` on a uniform σ grid without any (modes × times) array.
+
+    ``J`` (:func:`_forced`) is, per term of each piece, ``e^{λσ} Σ_d σ^d A_d + e^{ασ} Σ_d σ^d
+    B_d`` with per-mode A_d, B_d from the recursion ``K_j = (σ^j e^{λσ} − j K_{j−1})/β``, so
+    the outputs are ``Σ_d σ^d (W_d e^{λσ})`` plus a few scalars per time. With σ_j = σ₀ + jΔ
+    and j = bS + i, ``W e^{λσ_j} = (W e^{λ(σ₀ + bSΔ)}) e^{λiΔ}``: one matrix product of
+    (outputs × blocks, modes) by (modes, S), about 2·N·(T/S + S) exponentials instead of N·T.
+
+    Returns None where this closed form would cancel (a mode with |β|σ small, where
+    :func:`_forced` takes its power series), or the grid is not uniform.
+    """
+    delta = _uniform(sig)
+    if delta is None:
+        return None
+    n, p = lam.size, w_e.shape[0]
+    if n == 0:  # the rigid body alone
+        return np.zeros((p, sig.size))
+    terms = [tm for piece in pieces for tm in _terms(piece)]
+    kmax = max((len(c) - 1 for c, _, _ in terms), default=0)
+    A = np.zeros((kmax + 1, n), dtype=complex)
+    extra = np.zeros((p, sig.size), dtype=complex)  # Σ_d σ^d e^{ασ} (w_j B_d)
+    for coef, alpha, weight in terms:
+        beta = lam - alpha
+        k = len(coef) - 1
+        if np.min(np.abs(beta)) * sig[-1] < (1.0 if k else 1e-3):
+            return None
+        inv = 1.0 / beta
+        P = [np.array([inv])]  # P_j[m]: coefficient of σ^m e^{λσ} in K_j
+        Q = [-inv]  # coefficient of e^{ασ} in K_j
+        for j in range(1, k + 1):
+            pj = np.zeros((j + 1, n), dtype=complex)
+            pj[:j] = -j * P[-1]
+            pj[j] = 1.0
+            P.append(pj * inv)
+            Q.append(-j * Q[-1] * inv)
+        B = np.zeros((k + 1, n), dtype=complex)
+        for kk, ck in enumerate(coef):
+            if not ck:
+                continue
+            for jj in range(kk + 1):
+                c = weight * ck * math.comb(kk, jj) * (-1) ** jj
+                A[kk - jj : kk - jj + jj + 1] += c * P[jj]
+                B[kk - jj] += c * Q[jj]
+        ea = np.exp(alpha * sig)
+        extra += ((w_j @ B.T) @ (sig[None, :] ** np.arange(k + 1)[:, None])) * ea[None, :]
+    W = w_j[None, :, :] * A[:, None, :]  # (degree, outputs, modes)
+    W[0] += w_e
+    # the factorised exponential grid
+    m = W.shape[0] * p
+    s = min(_SUB, sig.size)
+    nb = -(-sig.size // s)
+    E = np.exp(np.outer(lam, delta * np.arange(s)))  # (modes, S)
+    phase = np.exp(np.outer(sig[0] + delta * s * np.arange(nb), lam))  # (blocks, modes)
+    V = W.reshape(m, 1, n) * phase[None, :, :]  # (m, blocks, modes)
+    Z = (V.reshape(m * nb, n) @ E).reshape(W.shape[0], p, nb * s)[:, :, : sig.size]
+    powers = sig[None, :] ** np.arange(W.shape[0])[:, None]  # (degree, times)
+    out = np.einsum("dpt,dt->pt", Z, powers) + extra
+    return np.asarray(out.imag)
+
+
+def _blocks(profile: Profile, t: FArray, chunk: int = _CHUNK) -> Any:
     """Walk the profile's segments: yield ``(pieces, block, σ)`` for each block of times in
     a segment (σ = t − segment start), then ``(pieces, None, [length])`` at its end, where
     the state is carried to the next segment."""
@@ -270,8 +346,8 @@ def _blocks(profile: Profile, t: FArray) -> Any:
     for a, e in itertools.pairwise(edges):
         pieces = profile.active(a)
         sel = np.flatnonzero((t >= a) & (t < e))
-        for i in range(0, sel.size, _CHUNK):
-            blk = sel[i : i + _CHUNK]
+        for i in range(0, sel.size, chunk):
+            blk = sel[i : i + chunk]
             yield pieces, blk, t[blk] - a
         if math.isfinite(e):
             yield pieces, None, np.array([e - a])
@@ -336,44 +412,92 @@ def modal_response(
     elapsed = 0.0
     p = cq.shape[0]
     cqf, cvf = cq[:, 1:], cv[:, 1:]
-    for pieces, blk, sig in _blocks(profile, t):
-        e1 = exp_grid(lam, sig)
-        J = _forced_sum(lam, pieces, sig, e1)
-        r2, r1 = _rigid(pieces, sig)
-        q0 = qa[0] + qda[0] * sig + b0 * r2
-        qd0 = qda[0] + b0 * r1
-        if blk is None or energy:
-            # the modal coordinates themselves: at a segment's end, or for the energy
-            qf = (
-                -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
-                + e1.imag * qda[1:, None]
-                + b[:, None] * J.imag
-            ) * inv_wd
-            qdf = (
-                -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
-                + np.imag(lam[:, None] * e1) * qda[1:, None]
-                + b[:, None] * np.imag(lam[:, None] * J)
-            ) * inv_wd
-        if blk is None:  # the state at the end of the segment, for the next one
-            qa = np.concatenate([q0, qf[:, 0]])
-            qda = np.concatenate([qd0, qdf[:, 0]])
-            elapsed += float(sig[0])
-            if math.isclose(elapsed, profile.end):
-                end_state = np.vstack([qa, qda])
-            continue
-        # outputs are linear in q and q̇: contract over the modes first,
-        # y = Im(W_e e^{λσ} + W_J J) with per-mode complex weights (no (modes × times) q)
-        a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
-        a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
-        w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
-        w_j = (cqf + cvf * lam[None, :]) * (b * inv_wd[:, 0])[None, :]
-        flex = np.imag(w_e @ e1 + w_j @ J)
-        y[:p, blk] = flex + np.outer(cq[:, 0], q0) + np.outer(cv[:, 0], qd0)
-        if energy:
-            kinetic = np.sum(qdf**2, axis=0)
-            strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
-            y[p, blk] = 0.5 * (kinetic + strain)
+    w_jb = (cqf + cvf * lam[None, :]) * (b * inv_wd[:, 0])[None, :]
+    # without the energy, a whole segment is one block: the factorised grid needs no
+    # (modes × times) array; where it does not apply, blocks of _CHUNK times as before
+    chunk = _CHUNK if energy else 1 << 20
+    for pieces, blk_all, sig_all in _blocks(profile, t, chunk):
+        if blk_all is not None and not energy:
+            a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
+            a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
+            w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
+            flex_fast = _factorised_output(lam, pieces, sig_all, w_e, w_jb)
+            if flex_fast is not None:
+                r2, r1 = _rigid(pieces, sig_all)
+                q0 = qa[0] + qda[0] * sig_all + b0 * r2
+                qd0 = qda[0] + b0 * r1
+                y[:p, blk_all] = flex_fast + np.outer(cq[:, 0], q0) + np.outer(cv[:, 0], qd0)
+                continue
+        if blk_all is None or blk_all.size <= _CHUNK:
+            parts = [(blk_all, sig_all)]
+        else:
+            parts = [
+                (blk_all[i : i + _CHUNK], sig_all[i : i + _CHUNK])
+                for i in range(0, blk_all.size, _CHUNK)
+            ]
+        for blk, sig in parts:
+            qa, qda, done = _modal_block(
+                lam, omega, b, b0, pieces, blk, sig, qa, qda, cq, cv, y, energy, inv_wd, w_jb
+            )
+            if done:
+                elapsed += float(sig[0])
+                if math.isclose(elapsed, profile.end):
+                    end_state = np.vstack([qa, qda])
     return y, end_state
+
+
+def _modal_block(
+    lam: CArray,
+    omega: FArray,
+    b: FArray,
+    b0: float,
+    pieces: list[Piece],
+    blk: Any,
+    sig: FArray,
+    qa: FArray,
+    qda: FArray,
+    cq: FArray,
+    cv: FArray,
+    y: FArray,
+    energy: bool,
+    inv_wd: FArray,
+    w_j: NDArray[Any],
+) -> tuple[FArray, FArray, bool]:
+    """One block of :func:`modal_response` on the (modes × times) grid: writes its outputs
+    into ``y``, or, at a segment's end (``blk`` None), returns the state carried on."""
+    p = cq.shape[0]
+    cqf, cvf = cq[:, 1:], cv[:, 1:]
+    e1 = exp_grid(lam, sig)
+    J = _forced_sum(lam, pieces, sig, e1)
+    r2, r1 = _rigid(pieces, sig)
+    q0 = qa[0] + qda[0] * sig + b0 * r2
+    qd0 = qda[0] + b0 * r1
+    if blk is None or energy:
+        # the modal coordinates themselves: at a segment's end, or for the energy
+        qf = (
+            -np.imag(lam.conj()[:, None] * e1) * qa[1:, None]
+            + e1.imag * qda[1:, None]
+            + b[:, None] * J.imag
+        ) * inv_wd
+        qdf = (
+            -(np.abs(lam) ** 2)[:, None] * e1.imag * qa[1:, None]
+            + np.imag(lam[:, None] * e1) * qda[1:, None]
+            + b[:, None] * np.imag(lam[:, None] * J)
+        ) * inv_wd
+    if blk is None:  # the state at the end of the segment, for the next one
+        return np.concatenate([q0, qf[:, 0]]), np.concatenate([qd0, qdf[:, 0]]), True
+    # outputs are linear in q and q̇: contract over the modes first,
+    # y = Im(W_e e^{λσ} + W_J J) with per-mode complex weights (no (modes × times) q)
+    a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
+    a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
+    w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
+    flex = np.imag(w_e @ e1 + w_j @ J)
+    y[:p, blk] = flex + np.outer(cq[:, 0], q0) + np.outer(cv[:, 0], qd0)
+    if energy:
+        kinetic = np.sum(qdf**2, axis=0)
+        strain = np.sum((omega[:, None] * qf) ** 2, axis=0)
+        y[p, blk] = 0.5 * (kinetic + strain)
+    return qa, qda, False
 
 
 def pole_residue_response(

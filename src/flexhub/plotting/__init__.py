@@ -7,7 +7,7 @@ of :class:`~flexhub.FrequencyResponse` to :func:`bode_plot`.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -526,6 +526,7 @@ def animate_slew(
     path: str,
     exaggeration: float | None = None,
     fps: int = 20,
+    progress: Callable[[int, int], None] | None = None,
 ) -> float:
     """Write an animation of the maneuver: GIF (Pillow), or MP4 where ffmpeg is present.
 
@@ -543,6 +544,8 @@ def animate_slew(
         Deflection factor (default: the largest drawn as L/10).
     fps
         Frames per second.
+    progress
+        Called as ``progress(i, n)`` after each frame is written (e.g. a progress bar).
 
     Returns
     -------
@@ -576,7 +579,7 @@ def animate_slew(
         writer: Any = animation.FFMpegWriter(fps=fps)
     else:
         writer = animation.PillowWriter(fps=fps)
-    anim.save(path, writer=writer)
+    anim.save(path, writer=writer, progress_callback=progress)
     plt.close(fig)
     return k
 
