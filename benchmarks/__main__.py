@@ -223,7 +223,13 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     big = exact.modal_model(sizes["time_modes"], static_correction=True)
     t_big = timeit(lambda: big.forced_response(t, slew, outs), max(1, repeat // 2))
     phase = np.outer(big.omega, t)
-    t_floor = timeit(lambda: np.exp(1j * phase), max(1, repeat // 2))
+    t_exp = timeit(lambda: np.exp(1j * phase), max(1, repeat // 2))
+    # the arithmetic floor: the outputs are Im(W e^{λt}) for 3 rows of weights, i.e. 3·N·T
+    # complex multiply-adds; one complex matrix product of that size, as BLAS does it
+    n_modes = big.omega.size
+    w_rows = np.ones((3 * (t.size // 64 + 1), n_modes), dtype=complex)
+    e_block = np.exp(1j * np.outer(big.omega, t[:64]))
+    t_floor = timeit(lambda: w_rows @ e_block, max(1, repeat // 2))
     # side by side with python-control on the same reduced model and grid
     small = exact.modal_model(sizes["time_modes_ctrl"])
     sys_c = small.state_space(outs).to_control()
@@ -237,6 +243,7 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "modes": sizes["time_modes"],
         "exact_seconds": t_big,
         "floor_seconds": t_floor,
+        "exp_grid_seconds": t_exp,
         "modes_ctrl": sizes["time_modes_ctrl"],
         "ours_seconds_same_model": t_ours,
         "control_seconds": t_ctrl,
@@ -331,8 +338,9 @@ def markdown(res: dict[str, Any]) -> str:
     tr = res["time"]
     lines.append(
         f"| 7. bang-bang slew, {tr['time_points']} t × 3 outputs, {tr['modes']} exact modes | "
-        f"{1e3 * tr['exact_seconds']:.0f} ms (floor, one complex exp per mode and time: "
-        f"{1e3 * tr['floor_seconds']:.0f} ms) | | "
+        f"{1e3 * tr['exact_seconds']:.0f} ms (floor, the 3·N·T complex multiply-adds as one "
+        f"matrix product: {1e3 * tr['floor_seconds']:.1f} ms; one complex exp per mode and "
+        f"time: {1e3 * tr['exp_grid_seconds']:.0f} ms) | | "
         f"{tr['exact_seconds'] / tr['floor_seconds']:.2g}× floor |"
     )
     lines.append(

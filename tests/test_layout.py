@@ -30,6 +30,12 @@ RANK = {
     "__init__": 9,
 }
 OPTIONAL = {"matplotlib", "control", "xarray", "dask", "distributed", "tqdm", "sympy", "PIL"}
+# (importing module, third-party package): a core dependency imported inside a function, for
+# import time alone, each with its reason
+DEFERRED = {
+    ("lti.statespace", "scipy"): "scipy.linalg (0.2 s to import) only realises a state space; "
+    "the exact model's transfer functions, modes and responses never need it",
+}
 # (importing module, imported module): why it is imported inside a function (or only under
 # TYPE_CHECKING, for annotations): each breaks a real cycle, as python-control's
 # LTI.frequency_response does
@@ -110,6 +116,8 @@ def test_imports_point_down_and_sit_at_the_top(mod, path):
     for target, top, line in internal:
         layer = _layer(target)
         assert layer in RANK, f"{mod}:{line} imports unknown flexhub.{target}"
+        if not top and mod == "__init__":
+            continue  # the top layer: its TYPE_CHECKING imports (for the lazy exports) point down
         if not top:
             key = (mod, target)
             assert key in CYCLE_BREAKERS, (
@@ -125,7 +133,7 @@ def test_imports_point_down_and_sit_at_the_top(mod, path):
         if {layer, _layer(mod)} == {"exact", "approx"}:
             raise AssertionError(f"{mod}:{line}: the exact and approximate models are peers")
     for name, top in external:
-        assert top or name in OPTIONAL, (
+        assert top or name in OPTIONAL or (mod, name) in DEFERRED, (
             f"{mod} imports {name} inside a function: only optional extras may be imported there"
         )
 
@@ -139,3 +147,26 @@ def test_the_checker_catches_an_upward_import(tmp_path):
     assert internal == [("feedback.closed_loop", True, 1)]
     assert RANK[_layer(internal[0][0])] > RANK["exact"]
     assert external == [("scipy", False)] and "scipy" not in OPTIONAL
+
+
+def test_import_flexhub_is_lazy_and_every_export_resolves():
+    """``import flexhub`` loads no scipy; each public name comes from the module it names."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, flexhub; assert 'scipy' not in sys.modules, 'scipy imported';"
+        "assert 'flexhub.exact' not in sys.modules;"
+        "flexhub.HubBeam; assert 'scipy' not in sys.modules, 'HubBeam pulled in scipy';"
+        "flexhub.ExactModel; assert 'scipy' not in sys.modules, 'ExactModel pulled in scipy'"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    import flexhub
+
+    assert set(flexhub._EXPORTS) == set(flexhub.__all__) - {"__version__"}
+    for name, module in flexhub._EXPORTS.items():
+        obj = getattr(flexhub, name)
+        assert obj.__module__ == "flexhub" + module or name == "__version__", name
+    with pytest.raises(AttributeError, match="no attribute 'nonesuch'"):
+        flexhub.nonesuch  # noqa: B018

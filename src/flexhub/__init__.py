@@ -16,37 +16,89 @@ The package is layered; imports point one way, down this list (a test pins it):
 7. :mod:`flexhub.plotting`, :mod:`flexhub.report`, :mod:`flexhub.cli` — presentation.
 """
 
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
 from ._version import __version__
-from .approx.assumed_modes import AssumedModesModel
-from .approx.finite_elements import FiniteElementModel
-from .exact.gss import GSS
-from .exact.transfer import ExactModel
-from .feedback.closed_loop import ClosedLoop, ExactClosedLoop, MatrixClosedLoop, closed_loop
-from .feedback.controllers import PD, PID, Controller
-from .feedback.locus import RootLocus, root_locus
-from .feedback.margins import Margins
-from .lti.frequency_response import FrequencyResponse
-from .lti.modal import ModalModel
-from .lti.profiles import (
-    BangBang,
-    BangCoastBang,
-    Profile,
-    Pulse,
-    Samples,
-    SmoothBangBang,
-    Step,
-    Versine,
-    VersineAngle,
-    rest_to_rest,
-)
-from .lti.roots import CertificationError
-from .lti.statespace import StateSpaceModel
-from .lti.time_response import TimeResponse
-from .model import Model, ModeShapes, Output
-from .studies.convergence import ConvergenceResult, convergence
-from .studies.sensitivity import closed_loop_sensitivities, frequency_sensitivities
-from .studies.sweep import Quantity, sweep, uncertainty
-from .system import HubBeam
+
+# The public names, each from the module that defines it. They are imported on first use
+# (PEP 562), so that ``import flexhub`` costs almost nothing and each path pays only for what
+# it uses (scipy.integrate for the GSS check, scipy.optimize for margins, ...).
+_EXPORTS: dict[str, str] = {
+    "AssumedModesModel": ".approx.assumed_modes",
+    "BangBang": ".lti.profiles",
+    "BangCoastBang": ".lti.profiles",
+    "CertificationError": ".lti.roots",
+    "closed_loop": ".feedback.closed_loop",
+    "closed_loop_sensitivities": ".studies.sensitivity",
+    "ClosedLoop": ".feedback.closed_loop",
+    "Controller": ".feedback.controllers",
+    "convergence": ".studies.convergence",
+    "ConvergenceResult": ".studies.convergence",
+    "ExactClosedLoop": ".feedback.closed_loop",
+    "ExactModel": ".exact.transfer",
+    "FiniteElementModel": ".approx.finite_elements",
+    "frequency_sensitivities": ".studies.sensitivity",
+    "FrequencyResponse": ".lti.frequency_response",
+    "GSS": ".exact.gss",
+    "HubBeam": ".system",
+    "Margins": ".feedback.margins",
+    "MatrixClosedLoop": ".feedback.closed_loop",
+    "ModalModel": ".lti.modal",
+    "Model": ".model",
+    "ModeShapes": ".model",
+    "Output": ".model",
+    "PD": ".feedback.controllers",
+    "PID": ".feedback.controllers",
+    "Profile": ".lti.profiles",
+    "Pulse": ".lti.profiles",
+    "Quantity": ".studies.sweep",
+    "rest_to_rest": ".lti.profiles",
+    "root_locus": ".feedback.locus",
+    "RootLocus": ".feedback.locus",
+    "Samples": ".lti.profiles",
+    "SmoothBangBang": ".lti.profiles",
+    "StateSpaceModel": ".lti.statespace",
+    "Step": ".lti.profiles",
+    "sweep": ".studies.sweep",
+    "TimeResponse": ".lti.time_response",
+    "uncertainty": ".studies.sweep",
+    "Versine": ".lti.profiles",
+    "VersineAngle": ".lti.profiles",
+}
+
+if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .approx.assumed_modes import AssumedModesModel
+    from .approx.finite_elements import FiniteElementModel
+    from .exact.gss import GSS
+    from .exact.transfer import ExactModel
+    from .feedback.closed_loop import ClosedLoop, ExactClosedLoop, MatrixClosedLoop, closed_loop
+    from .feedback.controllers import PD, PID, Controller
+    from .feedback.locus import RootLocus, root_locus
+    from .feedback.margins import Margins
+    from .lti.frequency_response import FrequencyResponse
+    from .lti.modal import ModalModel
+    from .lti.profiles import (
+        BangBang,
+        BangCoastBang,
+        Profile,
+        Pulse,
+        Samples,
+        SmoothBangBang,
+        Step,
+        Versine,
+        VersineAngle,
+        rest_to_rest,
+    )
+    from .lti.roots import CertificationError
+    from .lti.statespace import StateSpaceModel
+    from .lti.time_response import TimeResponse
+    from .model import Model, ModeShapes, Output
+    from .studies.convergence import ConvergenceResult, convergence
+    from .studies.sensitivity import closed_loop_sensitivities, frequency_sensitivities
+    from .studies.sweep import Quantity, sweep, uncertainty
+    from .system import HubBeam
+
 
 __all__ = [
     "GSS",
@@ -91,3 +143,16 @@ __all__ = [
     "sweep",
     "uncertainty",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'flexhub' has no attribute {name!r}")
+    value = getattr(import_module(module, __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

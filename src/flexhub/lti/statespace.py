@@ -17,7 +17,6 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 CArray = NDArray[np.complex128]
@@ -79,6 +78,8 @@ class StateSpaceModel:
 
     @cached_property
     def _form(self) -> _Form | tuple[CArray, CArray, CArray]:
+        import scipy.linalg as sla  # the only scipy use on the exact model's path (import time)
+
         A = np.asarray(self.A, dtype=float)
         n = A.shape[0]
         scale = max(float(np.abs(A).max()), 1e-300) if n else 1.0
