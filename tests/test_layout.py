@@ -29,7 +29,17 @@ RANK = {
     "cli": 8,
     "__init__": 9,
 }
-OPTIONAL = {"matplotlib", "control", "xarray", "dask", "distributed", "tqdm", "sympy", "PIL"}
+OPTIONAL = {
+    "matplotlib",
+    "control",
+    "xarray",
+    "dask",
+    "distributed",
+    "tqdm",
+    "sympy",
+    "PIL",
+    "threadpoolctl",
+}
 # (importing module, third-party package): a core dependency imported inside a function, for
 # import time alone, each with its reason
 DEFERRED = {

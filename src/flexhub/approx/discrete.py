@@ -22,6 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
+from ..lti.blas import small_dense
 from ..lti.modal import ModalModel, inverse_square, output_names, real_scale, rigid_response
 from ..lti.profiles import Profile
 from ..lti.statespace import StateSpaceModel
@@ -145,14 +146,15 @@ class DiscreteModel(Model):
         keep = slice(0, None) if hub == "free" else slice(1, None)
         M, G = M[keep, keep], G[:, keep]
         d = 1.0 / np.sqrt(np.diag(M))
-        R = sla.cholesky(M * np.outer(d, d))
-        A = sla.solve_triangular(R, (G * d).T, trans="T").T  # G D R⁻¹
-        _, s, vt = sla.svd(A, full_matrices=True)
         n = M.shape[0]
-        sv = np.zeros(n)
-        sv[: s.size] = s
-        order = np.argsort(sv)
-        vecs = d[:, None] * sla.solve_triangular(R, vt.T[:, order])
+        with small_dense(n):
+            R = sla.cholesky(M * np.outer(d, d))
+            A = sla.solve_triangular(R, (G * d).T, trans="T").T  # G D R⁻¹
+            _, s, vt = sla.svd(A, full_matrices=True)
+            sv = np.zeros(n)
+            sv[: s.size] = s
+            order = np.argsort(sv)
+            vecs = d[:, None] * sla.solve_triangular(R, vt.T[:, order])
         if hub == "clamped":
             vecs = np.vstack([np.zeros((1, n)), vecs])
         return sv[order] ** 2, vecs
@@ -277,11 +279,12 @@ class DiscreteModel(Model):
         A[m:, m:] = -cm
         if not apart:
             A[m:, 0] = 0.0  # the rigid mode has no stiffness: K φ₀ = 0 exactly
-        lam, V = sla.eig(A)
-        if not apart:
-            lam[np.argmin(np.abs(lam))] = 0.0
-        b = np.concatenate([np.zeros(m), phi[0]])
-        wb = sla.solve(V, b)
+        with small_dense(2 * m):
+            lam, V = sla.eig(A)
+            if not apart:
+                lam[np.argmin(np.abs(lam))] = 0.0
+            b = np.concatenate([np.zeros(m), phi[0]])
+            wb = sla.solve(V, b)
         return {
             "lam": lam,
             "disp": phi @ V[:m],  # DOFs of each eigenvector's displacement part (ndof, 2m)
@@ -336,7 +339,8 @@ class DiscreteModel(Model):
         k = M.shape[0]
         A = np.block([[np.zeros((k, k)), np.eye(k)], [-K, -C]])
         B = np.block([[np.eye(k), np.zeros((k, k))], [np.zeros((k, k)), M]])
-        lam = sla.eigvals(A, B)
+        with small_dense(2 * k):
+            lam = sla.eigvals(A, B)
         lam = lam[np.isfinite(lam)]
         scale = self.system.frequency_scale
         lam = lam[np.abs(lam) > 1e-6 * scale]  # the rigid double zero

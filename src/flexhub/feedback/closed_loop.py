@@ -55,6 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..exact.transfer import ExactModel
+from ..lti.blas import small_dense
 from ..lti.frequency_response import FrequencyResponse
 from ..lti.modal import output_names, power_law_tail
 from ..lti.profiles import Profile, Step
@@ -403,7 +404,8 @@ class MatrixClosedLoop(ClosedLoop):
     @cached_property
     def _eigenvalues(self) -> CArray:
         A = self._matrices(())[0]
-        return np.asarray(np.linalg.eigvals(A), dtype=complex)
+        with small_dense(A.shape[0]):
+            return np.asarray(np.linalg.eigvals(A), dtype=complex)
 
     def poles(self, n: int = 20) -> CArray:
         """The first ``n`` eigenvalues of the closed-loop matrix, Im ≥ 0, by |s|."""
@@ -459,10 +461,11 @@ class MatrixClosedLoop(ClosedLoop):
         """
         ta, names, outs = self._check_forced(t, profile, outputs, source)
         A, B, C, D = self._matrices(outs, source)
-        lam, V = np.linalg.eig(A)
-        if np.linalg.cond(V) > 1e10:
-            raise ValueError("the closed-loop matrix is defective: no modal response")
-        res = (C @ V) * np.linalg.solve(V, B[:, 0])[None, :]
+        with small_dense(A.shape[0]):
+            lam, V = np.linalg.eig(A)
+            if np.linalg.cond(V) > 1e10:
+                raise ValueError("the closed-loop matrix is defective: no modal response")
+            res = (C @ V) * np.linalg.solve(V, B[:, 0])[None, :]
         y = pole_residue_response(lam.astype(complex), res, np.ones(lam.size), D[:, 0], profile, ta)
         return self._response(ta, names, outs, y, profile, int(A.shape[0]), None)
 
