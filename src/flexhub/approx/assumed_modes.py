@@ -18,6 +18,7 @@ product cos(2Nπx/L) to machine precision; no adaptive quadrature per entry.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from functools import cached_property
 
@@ -31,6 +32,15 @@ FArray = NDArray[np.float64]
 
 #: Scaled condition number of M above which the eigenvalues lose more than 6 digits.
 CONDITION_WARNING = 1e10
+
+
+@functools.lru_cache(maxsize=32)
+def _gauss_legendre(n: int) -> tuple[FArray, FArray]:
+    """Gauss–Legendre nodes and weights on [-1, 1], computed once per order (read-only)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
 
 
 class IllConditionedWarning(UserWarning):
@@ -93,7 +103,7 @@ class AssumedModesModel(DiscreteModel):
     def _assemble(self) -> None:
         p = self.system
         L, r = p.length, p.hub_radius
-        xg, wg = np.polynomial.legendre.leggauss(4 * self.n_modes + 40)
+        xg, wg = _gauss_legendre(4 * self.n_modes + 40)
         x = 0.5 * L * (xg + 1.0)
         w = 0.5 * L * wg
         phi = self.basis(x, 0)

@@ -150,7 +150,9 @@ class DiscreteModel(Model):
         with small_dense(n):
             R = sla.cholesky(M * np.outer(d, d))
             A = sla.solve_triangular(R, (G * d).T, trans="T").T  # G D R⁻¹
-            _, s, vt = sla.svd(A, full_matrices=True)
+            # the economy SVD has the full square Vᵀ whenever A has at least as many rows
+            # as columns (the strain rows of G are quadrature points: many more than DOFs)
+            _, s, vt = sla.svd(A, full_matrices=A.shape[0] < A.shape[1])
             sv = np.zeros(n)
             sv[: s.size] = s
             order = np.argsort(sv)
@@ -169,7 +171,9 @@ class DiscreteModel(Model):
         ndof = self.ndof
         avail = ndof - 1  # free: less the rigid mode; clamped: less the hub DOF
         n = avail if n is None else check_count(n, available=avail)
-        if ndof > DENSE_LIMIT:
+        # a few modes of a large model: sparse shift-invert, not the dense eigen-solution
+        few = ndof >= 400 and 2 * n + 6 < ndof // 4 and "_eig" not in self.__dict__
+        if ndof > DENSE_LIMIT or few:
             return self._sparse_frequencies(int(n), hub)
         if hub == "free":
             vals = self._eig[0][1 : n + 1]
@@ -189,6 +193,21 @@ class DiscreteModel(Model):
         G = sp.csc_matrix(self.strain_matrix())
         if hub == "clamped":
             M, G = M[1:, 1:], G[:, 1:]
+        floor = 1e-6 * self.system.frequency_scale
+        if M.shape[0] <= 2 * DENSE_LIMIT:
+            # moderate size: Lanczos on (K, M) itself, half the order of the square-root
+            # pencil, then each ω from the square-root Rayleigh quotient ‖Gφ‖/‖φ‖_M, which
+            # keeps eps-level relative accuracy where ω² = λ would lose it (checked against
+            # the square-root pencil to 2e-13 at E = 600)
+            K = (G.T @ G).tocsc()
+            k = min(n + 3, M.shape[0] - 2)
+            shift = -((1e-3 * self.system.frequency_scale) ** 2)  # K − σM positive definite
+            _, vecs = spla.eigsh(K, k=k, M=M, sigma=shift, which="LM")
+            num = np.sqrt(np.sum(np.asarray(G @ vecs) ** 2, axis=0))
+            den = np.sqrt(np.einsum("ij,ij->j", vecs, np.asarray(M @ vecs)))
+            pos = np.sort((num / den)[num / den > floor])
+            if pos.size >= n:
+                return pos[:n]
         m = G.shape[0]
         H = sp.bmat([[None, G], [G.T, None]], format="csc")
         B = sp.block_diag([sp.identity(m), M], format="csc")
@@ -196,7 +215,7 @@ class DiscreteModel(Model):
         k = min(2 * n + 6, H.shape[0] - 2)
         sigma = -1e-3 * self.system.frequency_scale
         vals = spla.eigsh(H, k=k, M=B, sigma=sigma, which="LM", return_eigenvectors=False)
-        pos = np.sort(vals[vals > 1e-6 * self.system.frequency_scale])
+        pos = np.sort(vals[vals > floor])
         if pos.size < n:  # pragma: no cover - would need a wider Lanczos window
             raise RuntimeError("the sparse eigen-solution found fewer modes than asked for")
         return pos[:n]
