@@ -165,8 +165,13 @@ def _characteristic_large(
     c, s = np.cos(lam), np.sin(lam)
     dc, df = _coefficients(lam, rhat, mhat, jhat, hhat)
     terms = (e1, shs * c, chs * s, chs * c, shs * s)
-    Dc: NDArray[np.float64] = np.sum([a * t for a, t in zip(dc, terms[:4], strict=True)], axis=0)
-    Df: NDArray[np.float64] = np.sum([a * t for a, t in zip(df, terms, strict=True)], axis=0)
+    # summed in order, term by term (what np.sum over the stacked list did, without the stack)
+    Dc: NDArray[np.float64] = dc[0] * terms[0]
+    for a, t in zip(dc[1:4], terms[1:4], strict=True):
+        Dc = Dc + a * t
+    Df: NDArray[np.float64] = df[0] * terms[0]
+    for a, t in zip(df[1:], terms[1:], strict=True):
+        Df = Df + a * t
     Dcc = e1 - chs * c
     P1 = chs * s + shs * c - mhat * lam * Dcc
     return {"Dc": Dc, "Df": Df, "Dcc": Dcc, "P1": P1}

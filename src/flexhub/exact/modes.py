@@ -63,7 +63,8 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     hi = (n + 2) * np.pi
     while count_below(dims, np.array([hi]), hub)[0] < n:
         hi *= 1.5
-    grid = np.linspace(0.0, hi, int(np.ceil(hi / (np.pi / 4))) + 1)
+    # cells of π/2: roots are about π apart, so a cell seldom holds two (those are split)
+    grid = np.linspace(0.0, hi, int(np.ceil(hi / (np.pi / 2))) + 1)
     cnt = count_below(dims, grid, hub)
     lo, up = grid[:-1], grid[1:]
     clo, cup = cnt[:-1], cnt[1:]

@@ -308,14 +308,28 @@ def continuous_phase(
     return np.concatenate([[ph[0]], ph[0] + np.cumsum(total)])
 
 
-def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FArray:
+def refine_brackets(
+    f: Callable[..., FArray], lo: FArray, up: FArray, indexed: bool = False
+) -> FArray:
     """The sign change of f in each bracket [lo, up], to the last bit.
+
+    With ``indexed``, f is called as ``f(x, idx)`` with the indices of the brackets x belongs
+    to (for an f that carries per-bracket data, such as one system per bracket).
 
     Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step
     that leaves the bracket, or fails to halve it, becomes a bisection, so the bracket always
-    shrinks at least as fast as plain bisection does every other step.
+    shrinks at least as fast as plain bisection does every other step. Each step evaluates f
+    only on the brackets still open (the active set shrinks as they close).
     """
-    flo, fup = f(lo), f(up)
+    lo = np.array(lo, dtype=float)
+    up = np.array(up, dtype=float)
+    out = 0.5 * (lo + up)
+    act = np.arange(lo.size)
+
+    def ev(x: FArray) -> FArray:
+        return f(x, act) if indexed else f(x)
+
+    flo, fup = ev(lo), ev(up)
     side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
     width = up - lo
     for it in range(200):
@@ -329,7 +343,7 @@ def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FA
         c = np.where(bad, 0.5 * (lo + up), c)
         if it % 3 == 2:
             width = up - lo
-        fc = f(c)
+        fc = ev(c)
         hit = fc == 0
         left = (np.sign(fc) == np.sign(flo)) & ~hit  # root in (c, up]
         # Illinois: halve the stale end's value when the same end moves twice running
@@ -338,9 +352,16 @@ def refine_brackets(f: Callable[[FArray], FArray], lo: FArray, up: FArray) -> FA
         lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
         up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
         side = np.where(left, -1, 1).astype(np.int8)
-        if np.all(up - lo <= 2.0 * np.spacing(up)):
-            break
-    return 0.5 * (lo + up)
+        done = up - lo <= 2.0 * np.spacing(up)
+        if done.any():
+            out[act[done]] = 0.5 * (lo[done] + up[done])
+            keep = ~done
+            if not keep.any():
+                return out
+            act, side = act[keep], side[keep]
+            lo, up, flo, fup, width = lo[keep], up[keep], flo[keep], fup[keep], width[keep]
+    out[act] = 0.5 * (lo + up)
+    return out
 
 
 def unique(roots: CArray) -> CArray:

@@ -126,7 +126,9 @@ def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free
         lo, up, k = grid[row, col], grid[row, col + 1], cnt[row, col]
         dd = tuple(dims[row, j] for j in range(4))
         key = "Df" if hub == "free" else "Dc"
-        lam[row, k] = refine_brackets(lambda x: characteristic_real(x, *dd)[key], lo, up)
+        lam[row, k] = refine_brackets(
+            lambda x, i: characteristic_real(x, *(v[i] for v in dd))[key], lo, up, indexed=True
+        )
     fallback = np.flatnonzero(~ok)
     for i in fallback.tolist():
         lam[i] = natural_lambdas(tuple(dims[i]), n, hub)
