@@ -399,3 +399,22 @@ def test_fast_real_pole_of_a_light_hub_under_strong_rate_feedback():
     assert fast.size == 1
     ref = closed_loop_pole_mp(system, complex(fast[0]), [1], [[1.0], [298.0]], PD_CHANNELS)
     assert abs(fast[0] - ref) <= 1e-10 * abs(ref)
+
+
+def test_gain_and_phase_crossovers_solved_together_are_exact():
+    """A PID with a filtered rate: the loop crosses -180° as well as |L| = 1, and both kinds
+    of crossing are refined in one vectorised solve whose brackets close at different steps."""
+    loop = ExactModel(HubBeam.paper()).closed_loop(PID(20.0, 8.0, 30.0, tf=0.2))
+    mg = loop.margins()
+    assert mg.gain_crossovers.size >= 1 and mg.phase_crossovers.size >= 1
+    # each crossover is a sign change of log|L| within a few ulps of ω (near a resonance |L|
+    # turns so fast that |L| itself is only ~1e-7 from 1 there)
+    wc = mg.gain_crossovers
+    step = 8 * np.spacing(wc)
+    below = np.log(np.abs(loop.loop_gain(1j * (wc - step))))
+    above = np.log(np.abs(loop.loop_gain(1j * (wc + step))))
+    assert np.all(below * above <= 0)
+    lp = loop.loop_gain(1j * mg.phase_crossovers)
+    assert np.all(lp.real < 0)
+    assert np.all(np.abs(lp.imag) <= 1e-8 * np.abs(lp))  # on the negative real axis
+    np.testing.assert_allclose(mg.gain_margins, 1.0 / np.abs(lp), rtol=1e-8)

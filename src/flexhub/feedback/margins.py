@@ -102,10 +102,13 @@ def _grid(a: float, b: float, n: int) -> FArray:
 
 
 def _solve(f: Any, lo: FArray, up: FArray) -> FArray:
-    """The sign change of f in every bracket [lo, up] at once, to the last bit."""
+    """The sign change of f in every bracket [lo, up] at once, to the last bit.
+
+    f is called as ``f(x, idx)``: the brackets still open and their indices into lo/up.
+    """
     if lo.size == 0:
         return np.zeros(0)
-    return refine_brackets(lambda x: np.asarray(f(x), dtype=float), lo, up)
+    return refine_brackets(lambda x, idx: np.asarray(f(x, idx), dtype=float), lo, up, indexed=True)
 
 
 def margins(loop: Any, omega_max: float | None = None) -> Margins:
@@ -161,9 +164,11 @@ def margins(loop: Any, omega_max: float | None = None) -> Margins:
     # both kinds of crossing in one vectorised solve: log|L| = 0 first, then Im L = 0
     nc = i_c.size
 
-    def crossing(x: FArray) -> FArray:
+    def crossing(x: FArray, idx: FArray) -> FArray:
+        # brackets [0, nc) are gain crossings (log|L| = 0), the rest phase crossings (Im L = 0)
         v = lg(x)
-        return np.concatenate([np.log(np.abs(v[:nc])), v[nc:].imag])
+        gain = idx < nc
+        return np.where(gain, np.log(np.abs(np.where(gain, v, 1.0))), v.imag)
 
     both = _solve(crossing, w_all[np.r_[i_c, i_p]], w_all[np.r_[i_c, i_p] + 1])
     wc_a, wp_a = both[:nc], both[nc:]
