@@ -173,6 +173,38 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     }
 
 
+def bench_fe_transfer(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
+    """5b. finite-element θ/u per frequency at a large mesh: banded arrow solve vs sparse LU."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    system = HubBeam.paper()
+    fe = FiniteElementModel(system, sizes["fe_elements"])
+    w = np.array([0.7, 51.7, 300.0, 2000.0])
+    fe.hub_angle(1j * w[:1])  # the banded form is built once
+    t_band = timeit(lambda: fe.hub_angle(1j * w), max(1, repeat // 2)) / w.size
+    M = sp.csc_matrix(fe.mass_matrix, dtype=complex)
+    G = sp.csc_matrix(fe.strain_matrix(), dtype=complex)
+    m = G.shape[0]
+    A0 = sp.bmat([[-sp.identity(m, dtype=complex, format="csc"), G], [G.T, None]], format="csc")
+    Mp = sp.block_diag([sp.csc_matrix((m, m), dtype=complex), M], format="csc")
+    b = np.zeros(A0.shape[0], dtype=complex)
+    b[m] = 1.0
+
+    def lu() -> Any:
+        return [spla.spsolve(A0 + (1j * wi) ** 2 * Mp, b)[m] for wi in w]
+
+    t_lu = timeit(lu, max(1, repeat // 3)) / w.size
+    ex = ExactModel(system).hub_angle(1j * w)
+    err = float(np.max(np.abs(fe.hub_angle(1j * w) / ex - 1)))
+    return {
+        "elements": sizes["fe_elements"],
+        "banded_seconds": t_band,
+        "lu_seconds": t_lu,
+        "max_error_vs_exact": err,
+    }
+
+
 def bench_feedback(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """6. Certified exact closed-loop poles against eigvals of a finite-element closed loop."""
     system = HubBeam.paper()
@@ -252,6 +284,7 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
 
 
 FULL = {
+    "fe_elements": 3000,
     "frf_points": 2000,
     "frf_big": 1_000_000,
     "modes": [100, 1000, 10000],
@@ -269,6 +302,7 @@ FULL = {
     "time_modes_ctrl": 100,
 }
 SMOKE = {
+    "fe_elements": 700,
     "frf_points": 50,
     "frf_big": 2000,
     "modes": [10, 50],
@@ -321,6 +355,13 @@ def markdown(res: dict[str, Any]) -> str:
     lines.append(
         f"| 5. deflection, {d['positions']} x × {d['frequencies']} ω | "
         f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s) | | |"
+    )
+    ft = res["fe_transfer"]
+    lines.append(
+        f"| 5b. FE θ/u at E = {ft['elements']}, per frequency (banded arrow solve) | "
+        f"{1e3 * ft['banded_seconds']:.1f} ms (error vs exact {ft['max_error_vs_exact']:.1e}) | "
+        f"scipy sparse LU of the same system: {1e3 * ft['lu_seconds']:.0f} ms | "
+        f"{ft['lu_seconds'] / ft['banded_seconds']:.3g}× |"
     )
     fb = res["feedback"]
     lines.append(
@@ -435,6 +476,7 @@ def main(argv: list[str] | None = None) -> int:
         ("assumed_modes", lambda: bench_assumed_modes(sizes, repeat)),
         ("paper_seconds", lambda: bench_paper(1 if args.smoke else 3)),
         ("deflection", lambda: bench_deflection(sizes, repeat)),
+        ("fe_transfer", lambda: bench_fe_transfer(sizes, repeat)),
         ("feedback", lambda: bench_feedback(sizes, repeat)),
         ("time", lambda: bench_time(sizes, repeat)),
         ("sweep", lambda: bench_sweep(sizes, repeat)),

@@ -201,3 +201,24 @@ def test_property_rayleigh_ritz(system, hub):
         if prev_a is not None:
             assert np.all(wa <= prev_a * (1 + 1e-9)) and np.all(wf <= prev_f * (1 + 1e-9))
         prev_a, prev_f = wa, wf
+
+
+def test_banded_fe_transfer_functions_match_exact_at_e3000_and_with_appendages():
+    """The banded arrow solve (hub eliminated, one refinement step) against the exact model,
+    near the first resonance too, and with three appendages (the hub couples the bands)."""
+    system = HubBeam.paper()
+    ex = ExactModel(system)
+    fe = FiniteElementModel(system, 3000)
+    lo, up = fe._banded["l_u"]
+    assert lo + up <= 16  # a narrow band: O(n·w²) per frequency
+    s = np.array([0.7j, 51.7j, 300j, 2000j, 2 + 3j])
+    np.testing.assert_allclose(fe.hub_angle(s), ex.hub_angle(s), rtol=1e-8)
+    np.testing.assert_allclose(fe.deflection(s, 4.0), ex.deflection(s, 4.0), rtol=1e-8)
+    # 6e-6 from mode 1 the response is amplified 1e5-fold; the solve keeps 1e-6
+    near = np.array([5.5313j])
+    np.testing.assert_allclose(fe.hub_angle(near), ex.hub_angle(near), rtol=2e-6)
+    three = system.replace(appendages=3)
+    fe3 = FiniteElementModel(three, 500)
+    assert fe3.ndof > 1300
+    ex3 = ExactModel(three)
+    np.testing.assert_allclose(fe3.hub_angle(s[:3]), ex3.hub_angle(s[:3]), rtol=1e-8)

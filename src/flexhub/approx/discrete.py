@@ -371,8 +371,93 @@ class DiscreteModel(Model):
             raise ValueError(f"n = {n} is out of range: this model has {allp.size} poles")
         return allp[:n]
 
+    @cached_property
+    def _banded(self) -> dict[str, Any]:
+        """The square-root system of :meth:`_solve` as a band matrix plus the hub (an arrow).
+
+        Without the hub unknown, ``[[−I, G], [Gᵀ, s²M]]`` couples each unknown only to its
+        element's: reverse Cuthill–McKee puts it in a narrow band, which LAPACK's banded LU
+        (partial pivoting inside the band) solves in O(n·w²). The hub row and column couple to
+        everything; they are eliminated by their Schur complement (two right-hand sides).
+        """
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        M = sp.csc_matrix(self.mass_matrix, dtype=float)
+        G = sp.csc_matrix(self.strain_matrix(), dtype=float)
+        m = G.shape[0]
+        A0 = sp.bmat([[-sp.identity(m), G], [G.T, None]], format="csr")
+        Mp = sp.block_diag([sp.csr_matrix((m, m)), M], format="csr")
+        hub = m  # the hub DOF (q₀) in the augmented ordering
+        rest = np.delete(np.arange(A0.shape[0]), hub)
+        pattern = (abs(A0) + abs(Mp))[rest][:, rest].tocsr()
+        perm = rest[reverse_cuthill_mckee(pattern, symmetric_mode=True)]
+        a0 = A0[perm][:, perm].tocoo()
+        mp = Mp[perm][:, perm].tocoo()
+        lower = int(max(np.max(a0.row - a0.col), np.max(mp.row - mp.col), 0))
+        upper = int(max(np.max(a0.col - a0.row), np.max(mp.col - mp.row), 0))
+        n = perm.size
+
+        def band(c: Any) -> NDArray[np.float64]:
+            ab = np.zeros((lower + upper + 1, n))
+            ab[upper + c.row - c.col, c.col] = c.data
+            return ab
+
+        return {
+            "perm": perm,
+            "l_u": (lower, upper),
+            "A0": band(a0),
+            "M": band(mp),
+            "c0": A0[perm, hub].toarray().ravel(),
+            "cM": Mp[perm, hub].toarray().ravel(),
+            "d0": float(A0[hub, hub]),
+            "dM": float(Mp[hub, hub]),
+            "m": m,
+            "A": A0,
+            "Mfull": Mp,
+            "rhs": np.eye(1, A0.shape[0], hub).ravel(),
+        }
+
+    def _banded_solve(self, s: complex) -> NDArray[np.complex128]:
+        """q (all DOFs) of ``[[−I, G], [Gᵀ, s²M]] [v; q] = [0; e_θ]`` by the banded form.
+
+        The hub's Schur complement ``d − cᵀA⁻¹c`` is 1/θ, small near a free-hub resonance,
+        where forming it as a difference loses digits; one step of iterative refinement with
+        the residual of the full sparse system gives them back (near mode 1 at E = 3000 the
+        error against the exact model falls from 2e-5 to 5e-7, below the sparse LU's 2e-6).
+        """
+        b = self._banded
+        s2 = s * s
+        ab = b["A0"] + s2 * b["M"]
+        c = b["c0"] + s2 * b["cM"]
+        d = b["d0"] + s2 * b["dM"]
+        perm, hub = b["perm"], b["m"]
+        lu = sla.lapack.zgbtrf(np.vstack([np.zeros((b["l_u"][0], ab.shape[1])), ab]), *b["l_u"])
+        if lu[2] != 0:  # exactly singular band (on a clamped-hub pole): the dense fallback
+            full_m = b["A"] + s2 * b["Mfull"]
+            x = spla.spsolve(full_m.tocsc(), b["rhs"])
+            return np.asarray(x[hub:], dtype=complex)
+
+        def band_solve(rhs: NDArray[np.complex128]) -> NDArray[np.complex128]:
+            out, _ = sla.lapack.zgbtrs(lu[0], *b["l_u"], rhs, lu[1])
+            return np.asarray(out, dtype=complex)
+
+        y = band_solve(c.astype(complex))
+
+        def arrow(rhs: NDArray[np.complex128]) -> NDArray[np.complex128]:
+            z = band_solve(rhs[perm])
+            theta = (rhs[hub] - c @ z) / (d - c @ y)
+            x = np.zeros(rhs.size, dtype=complex)
+            x[perm] = z - y * theta
+            x[hub] = theta
+            return x
+
+        rhs = b["rhs"].astype(complex)
+        x = arrow(rhs)
+        x = x + arrow(rhs - (b["A"] @ x + s2 * (b["Mfull"] @ x)))
+        return x[hub:]
+
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
-        """Sparse solve of (K + s²M) q = e_θ per point, in square-root form.
+        """Solve of (K + s²M) q = e_θ per point, in square-root form, banded (:attr:`_banded`).
 
         With K = GᵀG and v = Gq the system is ``[[−I, G], [Gᵀ, s²M]] [v; q] = [0; e_θ]``.
         Solving (K + s²M) directly would lose eps·ω_max²/|s|² (≈ 30/|s|² at E = 3000 on the
@@ -392,13 +477,8 @@ class DiscreteModel(Model):
         sb = np.broadcast_to(sa, shape).reshape(-1)
         xf = xb.reshape(-1)
         M = sp.csc_matrix(self.mass_matrix, dtype=complex)
-        G = sp.csc_matrix(self.strain_matrix(), dtype=complex)
-        m = G.shape[0]
-        eye = -sp.identity(m, dtype=complex, format="csc")
-        A0 = sp.bmat([[eye, G], [G.T, None]], format="csc")
-        Mpad = sp.block_diag([sp.csc_matrix((m, m), dtype=complex), M], format="csc")
-        b = np.zeros(m + self.ndof, dtype=complex)
-        b[m] = 1.0
+        e_hub = np.zeros(self.ndof, dtype=complex)
+        e_hub[0] = 1.0
         out = np.empty(sb.size, dtype=complex)
         wref = self.system.frequency_scale
         far: NDArray[np.complex128] | None = None
@@ -407,7 +487,7 @@ class DiscreteModel(Model):
             if z > 1e100:
                 # far above the model's spectrum: (K + s²M)q = e_θ gives q = M⁻¹e_θ/s²
                 if far is None:
-                    far = np.asarray(spla.spsolve(M, b[m:]), dtype=complex)
+                    far = np.asarray(spla.spsolve(M, e_hub), dtype=complex)
                 row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
                 out[i] = real_scale(inverse_square(np.array([si])), float((row @ far).real))[0]
                 continue
@@ -418,7 +498,7 @@ class DiscreteModel(Model):
                     )[0]
                     continue
                 si = 1e-7j * wref  # the fields' static limit (error ~1e-14)
-            q = spla.spsolve(A0 + si**2 * Mpad, b)[m:]
+            q = self._banded_solve(complex(si))
             row = rows[0] if x is None else self.output_matrix(kind, xf[i : i + 1])[0]
             out[i] = row @ q
         return out.reshape(shape)
