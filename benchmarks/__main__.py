@@ -83,9 +83,26 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     g_exact = exact.hub_angle(1j * omega)
     g_am = np.asarray(control.frequency_response(sys_am, omega).complex).reshape(-1)
     rel = np.abs(g_am - g_exact) / np.abs(g_exact)
+    import scipy.signal as ss
+
+    A, B, C, D = (np.asarray(v) for v in (sys_am.A, sys_am.B, sys_am.C, sys_am.D))
+    lti = ss.StateSpace(A, B, C, D)
+    t_sig = timeit(lambda: ss.freqresp(lti, w=omega), max(1, repeat // 2))
     big = np.geomspace(0.1, 1000.0, sizes["frf_big"])
     t_big = timeit(lambda: exact.hub_angle(1j * big), repeat)
+    # the floor: the transcendental calls θ/u needs (e^{−λ}, cos λ, sin λ) on the same λ
+    lam = np.sqrt(big / system.frequency_scale)
+    t_floor = timeit(lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)), repeat)
+    # complex s (off the axis): two complex exponentials a point
+    zs = lam * np.exp(0.3j)
+    t_cfloor = timeit(lambda: (np.exp(-zs), np.exp(1j * zs)), repeat)
+    s_c = 1j * big * np.exp(-0.6j)  # |s| as on the axis, 0.6 rad into the left half-plane
+    t_cbig = timeit(lambda: exact.hub_angle(s_c), repeat)
     return {
+        "scipy_signal_points_per_s": n / t_sig,
+        "floor_ns_per_point": 1e9 * t_floor / big.size,
+        "complex_ns_per_point": 1e9 * t_cbig / big.size,
+        "complex_floor_ns_per_point": 1e9 * t_cfloor / big.size,
         "points": n,
         "exact_points_per_s": n / t_exact,
         "control_points_per_s": n / t_ctrl,
@@ -102,11 +119,18 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
     exact = ExactModel(system)
-    out: dict[str, Any] = {"exact_seconds": {}}
+    from flexhub.exact.functions import characteristic_real
+
+    out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}}
     for n in sizes["modes"]:
         # a fresh model each time: ExactModel remembers the frequencies it has computed
         out["exact_seconds"][str(n)] = timeit(
             lambda n=n: ExactModel(system).natural_frequencies(n), repeat
+        )
+        # the floor: one evaluation of the characteristic functions at n points
+        lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
+        out["floor_seconds"][str(n)] = timeit(
+            lambda lam=lam: characteristic_real(lam, *system.dimensionless), repeat
         )
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)
@@ -143,6 +167,13 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
                 AssumedModesModel(system, n).natural_frequencies(min(6, n))
 
         out[str(n)] = timeit(run, repeat)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IllConditionedWarning)
+            am = AssumedModesModel(system, n)
+        K, M = np.asarray(am.stiffness_matrix), np.asarray(am.mass_matrix)
+        out[f"{n}_eigh"] = timeit(
+            lambda K=K, M=M: scipy.linalg.eigh(K, M, eigvals_only=True), repeat
+        )
     return out
 
 
@@ -165,7 +196,12 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     x = np.linspace(0.0, system.length, sizes["defl_x"])
     w = np.geomspace(0.1, 1000.0, sizes["defl_w"])
     t = timeit(lambda: exact.deflection(1j * w[:, None], x[None, :]), repeat)
+    # the floor: e^{−λx̂}, e^{−λ(1−x̂)} and e^{iλx̂} (cos, sin) at every point
+    lx = np.sqrt(w / system.frequency_scale)[:, None] * (x / system.length)[None, :]
+    lam = np.sqrt(w / system.frequency_scale)[:, None]
+    t_floor = timeit(lambda: (np.exp(-lx), np.exp(lx - lam), np.cos(lx), np.sin(lx)), repeat)
     return {
+        "floor_seconds": t_floor,
         "positions": x.size,
         "frequencies": w.size,
         "seconds": t,
@@ -270,6 +306,11 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     t_ctrl = timeit(lambda: control.forced_response(sys_c, t, u), max(1, repeat // 2))
     ours = small.forced_response(t, slew, outs)["hub"]
     theirs = np.asarray(control.forced_response(sys_c, t, u).outputs)[0]
+    import scipy.signal as ss
+
+    lti = ss.StateSpace(*(np.asarray(v) for v in (sys_c.A, sys_c.B, sys_c.C, sys_c.D)))
+    t_lsim = timeit(lambda: ss.lsim(lti, u, t), max(1, repeat // 2))
+    lsim_hub = np.asarray(ss.lsim(lti, u, t)[1])[:, 0]
     return {
         "time_points": t.size,
         "modes": sizes["time_modes"],
@@ -280,6 +321,8 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "ours_seconds_same_model": t_ours,
         "control_seconds": t_ctrl,
         "control_hub_error_rad": float(np.max(np.abs(theirs - ours))),
+        "lsim_seconds": t_lsim,
+        "lsim_hub_error_rad": float(np.max(np.abs(lsim_hub - ours))),
     }
 
 
@@ -336,10 +379,25 @@ def markdown(res: dict[str, Any]) -> str:
         f"| 1. θ/u on {f['points']} ω in [0.1, 1000] rad/s | exact: "
         f"{f['exact_points_per_s']:.3g} points/s | python-control, 20 assumed modes: "
         f"{f['control_points_per_s']:.3g} points/s | {f['speedup_exact_over_control']:.0f}× |",
+        f"| 1. same, scipy.signal | | `scipy.signal.freqresp`, 20 assumed modes: "
+        f"{f['scipy_signal_points_per_s']:.3g} points/s | "
+        f"{f['exact_points_per_s'] / f['scipy_signal_points_per_s']:.0f}× |",
+        f"| 1. θ/u on s = jω, {f['big_points']} points | {f['exact_ns_per_point_at_big']:.0f} ns "
+        f"a point (floor: numpy's exp, cos, sin on the same λ, "
+        f"{f['floor_ns_per_point']:.0f} ns) | | "
+        f"{f['exact_ns_per_point_at_big'] / f['floor_ns_per_point']:.2g}× floor |",
+        f"| 1. θ/u at complex s, {f['big_points']} points | {f['complex_ns_per_point']:.0f} ns "
+        f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns) | | "
+        f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
     ]
     mo = res["modes"]
     for n, t in mo["exact_seconds"].items():
-        lines.append(f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms | | |")
+        fl = mo["floor_seconds"][n]
+        lines.append(
+            f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms (floor: the "
+            f"characteristic functions at {n} points once, {1e3 * fl:.2f} ms) | | "
+            f"{t / fl:.3g}× floor |"
+        )
     for row in mo["fem"]:
         lines.append(
             f"| 2. first {mo['fem_modes']} frequencies | exact: "
@@ -349,12 +407,20 @@ def markdown(res: dict[str, Any]) -> str:
             f"{row['seconds'] / mo['exact_seconds_fem_modes']:.3g}× |"
         )
     for n, t in res["assumed_modes"].items():
-        lines.append(f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms | | |")
+        if n.endswith("_eigh"):
+            continue
+        fl = res["assumed_modes"][f"{n}_eigh"]
+        lines.append(
+            f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms (floor: "
+            f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms) | | {t / fl:.3g}× floor |"
+        )
     lines.append(f"| 4. `flexhub paper` end to end | {res['paper_seconds']:.2f} s | | |")
     d = res["deflection"]
     lines.append(
         f"| 5. deflection, {d['positions']} x × {d['frequencies']} ω | "
-        f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s) | | |"
+        f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s; floor: the basis "
+        f"exponentials at every point, {d['floor_seconds']:.3f} s) | | "
+        f"{d['seconds'] / d['floor_seconds']:.3g}× floor |"
     )
     ft = res["fe_transfer"]
     lines.append(
@@ -391,6 +457,11 @@ def markdown(res: dict[str, Any]) -> str:
         f"(linear interpolation across the jumps) | "
         f"{tr['control_seconds'] / tr['ours_seconds_same_model']:.3g}× |"
     )
+    lines.append(
+        f"| 7. same, scipy.signal | | `scipy.signal.lsim`: {1e3 * tr['lsim_seconds']:.0f} ms, "
+        f"hub error {tr['lsim_hub_error_rad']:.1e} rad | "
+        f"{tr['lsim_seconds'] / tr['ours_seconds_same_model']:.3g}× |"
+    )
     sw = res["sweep"]
     lines.append(
         f"| 8. first 5 frequencies on a {sw['grid']} × {sw['grid']} grid (`flexhub.sweep`) | "
@@ -411,10 +482,9 @@ def markdown(res: dict[str, Any]) -> str:
         "secant steps plus the argument-principle contour).",
         f"Accuracy of the 20-mode assumed-modes model against exact on grid 1: median relative "
         f"error {f['assumed_modes_rel_error_median']:.1e}, max {f['assumed_modes_rel_error_max']:.1e}.",  # noqa: E501
-        f"Exact θ/u at {f['big_points']} points on s = jω: {f['exact_points_per_s_at_big']:.3g} "
-        f"points/s, {f['exact_ns_per_point_at_big']:.0f} ns per point against a physical limit "
-        "of roughly 50–100 ns (three transcendental functions and ~40 flops per point) — "
-        f"{f['exact_ns_per_point_at_big'] / 75:.1f}× the middle of that range.",
+        "Each floor is measured in the same run, on the same arrays: what the path cannot "
+        "avoid computing (numpy's own transcendental calls, one evaluation of the "
+        "characteristic functions, LAPACK's eigen-solution, one matrix product).",
         "",
     ]
     return "\n".join(lines)

@@ -21,6 +21,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ..lti.blas import small_dense
 from ..lti.modal import ModalModel, inverse_square, output_names, real_scale, rigid_response
@@ -380,8 +381,6 @@ class DiscreteModel(Model):
         (partial pivoting inside the band) solves in O(n·w²). The hub row and column couple to
         everything; they are eliminated by their Schur complement (two right-hand sides).
         """
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
         M = sp.csc_matrix(self.mass_matrix, dtype=float)
         G = sp.csc_matrix(self.strain_matrix(), dtype=float)
         m = G.shape[0]
