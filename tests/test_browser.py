@@ -132,7 +132,6 @@ def test_a_broken_or_missing_figure_fails_the_check(browser, report, tmp_path):
     result = inspect(browser, tmp_path / "broken.html", VIEWPORTS["laptop"])
     with pytest.raises(AssertionError, match="images that do not load"):
         _check(result, len(uris), "broken")
-    dropped = re.sub(r"<figure><img [^>]*></figure>", "", html, count=1)
     dropped = re.sub(
         r"<figure><img [^>]*><figcaption>[^<]*</figcaption></figure>", "", html, count=1
     )

@@ -75,6 +75,15 @@ def test_a_local_dask_cluster_gives_the_serial_numbers():
     xr.testing.assert_equal(serial, par)
 
 
+def _stencil(fn, v, h, forward):
+    """Sixth-order central or fourth-order forward difference of fn at v (independent route)."""
+    if forward:
+        c, ks = np.array([-25.0, 48.0, -36.0, 16.0, -3.0]) / 12.0, range(5)
+    else:
+        c, ks = np.array([-1, 9, -45, 0, 45, -9, 1]) / 60.0, range(-3, 4)
+    return sum(ck * fn(v + k * h) for ck, k in zip(c, ks, strict=True) if ck) / h
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_sensitivities_match_sixth_order_finite_differences(seed):
     """Implicit differentiation against re-solved frequencies (independent), 1e-8 of the peak."""
@@ -87,15 +96,13 @@ def test_sensitivities_match_sixth_order_finite_differences(seed):
         hub_inertia=rng.uniform(1, 20),
     )
     sens = frequency_sensitivities(system, 4)
-    c = np.array([-1, 9, -45, 0, 45, -9, 1]) / 60.0
     for j, field in enumerate(SMOOTH):
         v = getattr(system, field)
-        h = 1e-3 * v
 
-        def w(d, field=field, v=v):
-            return ExactModel(system.replace(**{field: v + d})).natural_frequencies(4)
+        def w(x, field=field):
+            return ExactModel(system.replace(**{field: x})).natural_frequencies(4)
 
-        fd = sum(ck * w(k * h) for ck, k in zip(c, range(-3, 4), strict=True) if ck) / h
+        fd = _stencil(w, v, 1e-3 * v, forward=False)
         assert np.abs(sens[:, j] - fd).max() < 1e-8 * np.abs(fd).max(), field
 
 
@@ -218,15 +225,6 @@ def test_slew_quantities_equal_the_single_system_response():
         assert float(ds["slew_residual_energy"][k]) == r.residual_energy
     with pytest.raises(ValueError, match="needs slew"):
         sweep(P, {"tip_mass": [0.0]}, quantities=["slew_peak_root_moment"])
-
-
-def _stencil(fn, v, h, forward):
-    """Sixth-order central or fourth-order forward difference of fn at v (independent route)."""
-    if forward:
-        c, ks = np.array([-25.0, 48.0, -36.0, 16.0, -3.0]) / 12.0, range(5)
-    else:
-        c, ks = np.array([-1, 9, -45, 0, 45, -9, 1]) / 60.0, range(-3, 4)
-    return sum(ck * fn(v + k * h) for ck, k in zip(c, ks, strict=True) if ck) / h
 
 
 @pytest.mark.parametrize("seed", range(5))

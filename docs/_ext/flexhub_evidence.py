@@ -11,18 +11,10 @@ import warnings
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 
 from flexhub import AssumedModesModel, ExactModel, HubBeam
 from flexhub.exact.gss import GSS, fundamental_family, fundamental_seed
-from flexhub.report.paper import SEED_TABLE2
-
-
-def _expm_f(beta: complex, x: float) -> complex:
-    """f(x) = exp(Qx)[0, 0] with Q the companion matrix of z'''' = −βz (independent)."""
-    q = np.diag(np.ones(3, dtype=complex), 1)
-    q[3, 0] = -beta
-    return complex(sla.expm(q * x)[0, 0])
+from flexhub.report.paper import SEED_TABLE2, _expm_f  # f = exp(Qx)[0, 0] by scipy's expm
 
 
 def evidence() -> dict[str, Any]:
@@ -31,7 +23,7 @@ def evidence() -> dict[str, Any]:
     exact = ExactModel(system)
     gss = GSS(system)
     beta, x = -0.5, 1.3
-    f_expm = _expm_f(beta, x)
+    f_expm = complex(_expm_f(beta, np.array([x]))[0])
     f_fixed = complex(fundamental_family(beta, x)[0])
     f_seed = complex(fundamental_seed(beta, x))
     real = gss.paper_check(2.0, 0.1)

@@ -15,6 +15,7 @@ import numpy as np
 
 from flexhub import (
     PD,
+    ExactModel,
     HubBeam,
     closed_loop_sensitivities,
     frequency_sensitivities,
@@ -51,9 +52,7 @@ print(cl["closed_loop_damping"].to_pandas())
 # closed-loop poles. Relative sensitivities (p/ω) ∂ω/∂p compare fields with different units.
 dw = frequency_sensitivities(base, 3)
 values = np.array([getattr(base, f) for f in SMOOTH])
-omega0 = np.asarray(
-    sweep(base, points=[{}], quantities=["omega"], n_modes=3, progress=False)["omega"][0]
-)
+omega0 = ExactModel(base).natural_frequencies(3)
 relative = dw * values[None, :] / omega0[:, None]
 for f, col in zip(SMOOTH, relative.T, strict=True):
     print(f"{f:15s}", "  ".join(f"{v:+.4f}" for v in col))

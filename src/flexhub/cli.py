@@ -34,7 +34,7 @@ from .report.files import OutputError, check_target, dumps, terminate_as_interru
 from .report.paper import compute
 from .report.write import write_report
 from .studies.convergence import convergence, make_model
-from .studies.sweep import sweep
+from .studies.sweep import progress_bar, sweep
 from .system import HubBeam
 
 
@@ -180,11 +180,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
             dumps(
                 {
                     "natural_frequencies": [float(v) for v in w],
-                    "units": "rad/s",
-                    "hub": args.hub,
-                    "method": args.method,
-                    "model": model.name,
-                    "system": s.name,
+                    **_modes_context(args, s, model),
                 }
             )
         )
@@ -194,6 +190,17 @@ def cmd_modes(args: argparse.Namespace) -> int:
     for k, v in enumerate(w, 1):
         print(f"{k:>5} {v:18.10g} {v / (2 * np.pi):16.10g}")
     return 0
+
+
+def _modes_context(args: argparse.Namespace, s: HubBeam, model: Model) -> dict[str, str]:
+    """What every ``flexhub modes --json`` reply states besides its numbers."""
+    return {
+        "units": "rad/s",
+        "hub": args.hub,
+        "method": args.method,
+        "model": model.name,
+        "system": s.name,
+    }
 
 
 def _damped_modes(args: argparse.Namespace, s: HubBeam, model: Model) -> int:
@@ -209,11 +216,7 @@ def _damped_modes(args: argparse.Namespace, s: HubBeam, model: Model) -> int:
                     "poles_imag": p.imag.tolist(),
                     "natural_frequencies": wn.tolist(),
                     "damping_ratios": zeta.tolist(),
-                    "units": "rad/s",
-                    "hub": args.hub,
-                    "method": args.method,
-                    "model": model.name,
-                    "system": s.name,
+                    **_modes_context(args, s, model),
                 }
             )
         )
@@ -332,23 +335,11 @@ def cmd_loop(args: argparse.Namespace) -> int:
     return 0
 
 
-def _stage_bar(total: int, desc: str, quiet: bool) -> Any:
-    """A tqdm bar on stderr that shows only once a run has taken a second (none if quiet or
-    tqdm is not installed)."""
-    if quiet:
-        return None
-    try:
-        from tqdm.auto import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, delay=1.0, desc=desc, unit="step", leave=False, file=sys.stderr)
-
-
 def cmd_slew(args: argparse.Namespace) -> int:
     s = _system(args)
     n_frames = 80
     stages = 1 + bool(args.plot) + bool(args.csv) + (n_frames if args.animate else 0)
-    bar = _stage_bar(stages, "flexhub slew", args.quiet)
+    bar = None if args.quiet else progress_bar(stages, "flexhub slew", "step", leave=False)
     try:
         return _slew(args, s, bar, n_frames)
     finally:

@@ -250,15 +250,13 @@ def exp_grid(lam: CArray, sig: FArray) -> CArray:
     entry instead of an exponential; the relative error grows like j·eps, under 1e-13 over a
     block of 1024, and each block starts again from an exact exponential.
     """
-    if sig.size > 8:
-        d = np.diff(sig)
-        # uniform to the rounding of the times themselves (a linspace grid): the recurrence then
-        # differs from e^{λσ} only as σ's own rounding does
-        if d[0] > 0 and np.all(np.abs(d - d[0]) <= 64 * np.finfo(float).eps * abs(sig[-1])):
-            out = np.empty((lam.size, sig.size), dtype=complex)
-            out[:, 0] = np.exp(lam * sig[0])
-            out[:, 1:] = np.exp(lam * d[0])[:, None]
-            return np.cumprod(out, axis=1, out=out)
+    # uniform to the rounding of the times themselves (a linspace grid): the recurrence then
+    # differs from e^{λσ} only as σ's own rounding does
+    if _uniform(sig) is not None:
+        out = np.empty((lam.size, sig.size), dtype=complex)
+        out[:, 0] = np.exp(lam * sig[0])
+        out[:, 1:] = np.exp(lam * (sig[1] - sig[0]))[:, None]
+        return np.cumprod(out, axis=1, out=out)
     return np.exp(np.outer(lam, sig))
 
 
@@ -418,9 +416,7 @@ def modal_response(
     chunk = _CHUNK if energy else 1 << 20
     for pieces, blk_all, sig_all in _blocks(profile, t, chunk):
         if blk_all is not None and not energy:
-            a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
-            a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
-            w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
+            w_e = _free_weights(lam, qa, qda, inv_wd, cqf, cvf)
             flex_fast = _factorised_output(lam, pieces, sig_all, w_e, w_jb)
             if flex_fast is not None:
                 r2, r1 = _rigid(pieces, sig_all)
@@ -444,6 +440,16 @@ def modal_response(
                 if math.isclose(elapsed, profile.end):
                     end_state = np.vstack([qa, qda])
     return y, end_state
+
+
+def _free_weights(
+    lam: CArray, qa: FArray, qda: FArray, inv_wd: FArray, cqf: FArray, cvf: FArray
+) -> NDArray[Any]:
+    """Per-output, per-mode weights W_e of the free vibration from the state (q_a, q̇_a):
+    the outputs are linear in q and q̇, so y_free = Im(W_e e^{λσ}) (no (modes × times) q)."""
+    a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
+    a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
+    return np.asarray(cqf * a_q[None, :] + cvf * a_v[None, :])
 
 
 def _modal_block(
@@ -488,9 +494,7 @@ def _modal_block(
         return np.concatenate([q0, qf[:, 0]]), np.concatenate([qd0, qdf[:, 0]]), True
     # outputs are linear in q and q̇: contract over the modes first,
     # y = Im(W_e e^{λσ} + W_J J) with per-mode complex weights (no (modes × times) q)
-    a_q = (-lam.conj() * qa[1:] + qda[1:]) * inv_wd[:, 0]
-    a_v = (-(np.abs(lam) ** 2) * qa[1:] + lam * qda[1:]) * inv_wd[:, 0]
-    w_e = cqf * a_q[None, :] + cvf * a_v[None, :]
+    w_e = _free_weights(lam, qa, qda, inv_wd, cqf, cvf)
     flex = np.imag(w_e @ e1 + w_j @ J)
     y[:p, blk] = flex + np.outer(cq[:, 0], q0) + np.outer(cv[:, 0], qd0)
     if energy:

@@ -43,7 +43,7 @@ CArray = NDArray[np.complex128]
 #: Fields the undamped frequencies depend on smoothly (sensitivities are given for these).
 SMOOTH = FIELD_NAMES[:8]
 #: Fields a closed-loop pole sensitivity can be taken for (every real field).
-CONTINUOUS = FIELD_NAMES[:11]
+CONTINUOUS = tuple(f for f in FIELD_NAMES if f != "appendages")
 
 
 def _ratio_derivatives(s: HubBeam) -> tuple[FArray, FArray]:
@@ -201,15 +201,14 @@ def closed_loop_sensitivities(
         coef, k = _CENTRAL
         if v - 3 * h < 0:
             coef, k = _FORWARD
-        vals = []
-        for kk in k:
-            if kk == 0 and coef is _CENTRAL[0]:
-                vals.append(np.zeros(live.sum(), complex))
+        dfdp = np.zeros(int(live.sum()), dtype=complex)
+        for ck, kk in zip(coef, k, strict=True):
+            if ck == 0:  # the central stencil's middle point
                 continue
             other: Any = ExactModel(system.replace(**{f: v + kk * h})).closed_loop(
                 controller, sensor
             )
-            vals.append(np.exp(other.log_characteristic(poles[live]) - norm[live]))
-        dfdp = sum(c * g for c, g in zip(coef, vals, strict=True)) / h
+            dfdp += ck * np.exp(other.log_characteristic(poles[live]) - norm[live])
+        dfdp /= h
         out[live, j] = -dfdp / dfds[live]
     return poles, out

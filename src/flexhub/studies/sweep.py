@@ -27,6 +27,7 @@ beside a Monte Carlo run of :func:`sweep`.
 from __future__ import annotations
 
 import itertools
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
@@ -405,7 +406,7 @@ def _compute(
     progress: bool,
 ) -> list[list[Any]]:
     chunks = [systems[i : i + chunk] for i in range(0, len(systems), chunk)]
-    bar = _bar(len(chunks)) if progress else None
+    bar = progress_bar(len(chunks), "flexhub sweep", "chunk") if progress else None
     out: list[list[Any]] = []
     try:
         if executor is None:
@@ -425,12 +426,13 @@ def _compute(
     return out
 
 
-def _bar(total: int) -> Any:
+def progress_bar(total: int, desc: str, unit: str, leave: bool = True) -> Any:
+    """A tqdm bar on stderr that shows only once a run has taken a second (None without tqdm)."""
     try:
         from tqdm.auto import tqdm
     except ImportError:
         return None
-    return tqdm(total=total, unit="chunk", delay=1.0, desc="flexhub sweep")
+    return tqdm(total=total, unit=unit, delay=1.0, desc=desc, leave=leave, file=sys.stderr)
 
 
 # ---------------------------------------------------------------------- uncertainty
