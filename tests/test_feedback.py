@@ -418,3 +418,23 @@ def test_gain_and_phase_crossovers_solved_together_are_exact():
     assert np.all(lp.real < 0)
     assert np.all(np.abs(lp.imag) <= 1e-8 * np.abs(lp))  # on the negative real axis
     np.testing.assert_allclose(mg.gain_margins, 1.0 / np.abs(lp), rtol=1e-8)
+
+
+def test_a_far_real_right_half_plane_pole_is_found_by_the_real_axis_scan():
+    """Negative rate feedback on a light hub puts a real pole near 790 rad/s that no guess
+    comes near; the count saw it (80 zeros, 79 found) and refused, and the real-axis sign scan
+    of F now finds it. Reference: the mpmath closed-loop determinant from that root."""
+    system = HubBeam(
+        hub_inertia=0.03125,
+        hub_radius=1.0,
+        length=5.0,
+        linear_density=1.0,
+        youngs_modulus=1e6,
+        area_moment=2.686510984838598e-06,
+    )
+    st_ = ExactModel(system).closed_loop(PD(1.0, -79.0)).stability()
+    far = st_.poles[(st_.poles.imag == 0) & (st_.poles.real > 100)]
+    assert far.size == 1
+    ref = closed_loop_pole_mp(system, complex(far[0]), [1], [[1.0], [-79.0]], PD_CHANNELS)
+    assert abs(ref / far[0] - 1) < 1e-12 and 700 < far[0].real < 900
+    assert not st_.stable and st_.rhp_poles >= 1

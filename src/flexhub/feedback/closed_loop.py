@@ -69,6 +69,7 @@ from ..lti.roots import (
     continuous_phase,
     count_zeros,
     polish,
+    real_axis_scan,
 )
 from ..lti.time_response import (
     TimeResponse,
@@ -612,6 +613,14 @@ class ExactClosedLoop(ClosedLoop):
         for attempt in range(3):
             if attempt:
                 attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
+            if attempt == 1:
+                # a real pole no guess comes near: scan the real axis out past the candidates
+                reach = 2.0 * float(np.max(np.abs(np.concatenate(attempts))))
+                attempts.append(
+                    real_axis_scan(self.log_characteristic, 1e-6 * self._scale, reach).astype(
+                        complex
+                    )
+                )
             roots = self._polish(np.concatenate(attempts))
             try:
                 inside, (radius, count) = self._check(roots, n, m0)

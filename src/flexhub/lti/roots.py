@@ -397,6 +397,27 @@ def real_axis_roots(logf: LogF, guesses: FArray) -> FArray:
     return np.concatenate(found) if found else np.zeros(0)
 
 
+def real_axis_scan(logf: LogF, lo: float, hi: float, points: int = 4001) -> FArray:
+    """Every real zero of odd multiplicity of a real-on-the-axis F with lo ≤ |s| ≤ hi.
+
+    F's sign is read on a geometric grid of each half-axis and every sign change refined to
+    the last bit. A real zero that no guess comes near (a right-half-plane pole far from the
+    rigid-body and open-loop ones, say) is found this way, at the cost of 2·points values.
+    """
+    grid = np.geomspace(lo, hi, points)
+
+    def sign(z: FArray) -> FArray:
+        return np.sign(np.cos(logf(z.astype(complex)).imag))  # F real: ±|F|
+
+    found = []
+    for x in (grid, -grid[::-1]):
+        sg = sign(x)
+        i = np.flatnonzero(sg[:-1] * sg[1:] < 0)
+        if i.size:
+            found.append(refine_brackets(sign, x[i], x[i + 1]))
+    return np.concatenate(found) if found else np.zeros(0)
+
+
 def polish(logf: LogF, guesses: CArray, scale: float) -> CArray:
     """Zeros of F (real coefficients) in the closed upper half-plane, polished from guesses.
 
