@@ -62,8 +62,12 @@ def test_signal_during_paper_leaves_old_or_new_and_no_staging(tmp_path, old_repo
     rest = proc.stderr.read()
     rc = proc.wait(timeout=120)
     now = _inodes(target)
-    if rc == 0:  # finished before the signal landed: all new
-        assert set(now) == set(before) and not set(now.values()) & set(before.values())
+    all_new = set(now) == set(before) and not set(now.values()) & set(before.values())
+    if rc == 0 or now != before:
+        # finished before the signal landed, or it landed once the finished report was in
+        # place (held during the swap, or at interpreter exit, which dies of SIGTERM): new
+        assert all_new, (rc, rest)
+        assert rc in (0, 130, -signal.SIGTERM), (rc, rest)
     else:
         lines = rest.strip().splitlines()
         assert now == before  # the old report, untouched
