@@ -29,6 +29,26 @@ def test_the_two_copies_agree(seed):
     np.testing.assert_array_less(np.abs(df - ref["Df"]) / sf, 1e-13)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_two_copies_agree_at_complex_lambda(seed):
+    # characteristic_complex (the regrouped forms on complex terms) against the generated
+    # coefficients summed on the same terms, λ in the canonical sector 0 ≤ arg λ ≤ π/4
+    rng = np.random.default_rng(seed)
+    dims = tuple(rng.uniform(0.0, 3.0, 4))
+    lam = rng.uniform(1.6, 300.0, 500) * np.exp(1j * rng.uniform(0.0, np.pi / 4, 500))
+    dc, df = functions.characteristic_complex(lam, *dims)
+    E, F = np.exp(-lam), np.exp(1j * lam)
+    chs, shs, cs, ss = 1 + E * E, 1 - E * E, 1 + F * F, 1j * (1 - F * F)
+    terms = (4 * E * F, shs * cs, chs * ss, chs * cs, shs * ss)
+    a_c, a_f = functions._coefficients(lam, *dims)
+    ref_c = sum(a * t for a, t in zip(a_c, terms, strict=False))
+    ref_f = sum(a * t for a, t in zip(a_f, terms, strict=True))
+    sc = np.max(np.abs(np.array(a_c)), axis=0)
+    sf = np.max(np.abs(np.array(a_f)), axis=0)
+    np.testing.assert_array_less(np.abs(dc - ref_c) / sc, 1e-13)
+    np.testing.assert_array_less(np.abs(df - ref_f) / sf, 1e-13)
+
+
 def test_the_generated_file_is_what_the_generator_writes():
     pytest.importorskip("sympy")
     out = subprocess.run(

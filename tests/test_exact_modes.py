@@ -216,6 +216,30 @@ def test_bad_arguments():
         m.state_space(damping=-0.1, n_modes=3)
 
 
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_sign_certificate_refuses_crowded_cells_and_counting_takes_over(monkeypatch, hub):
+    """With cells of 3π the sign changes cannot match the count: the counting route is taken."""
+    from flexhub.exact import modes
+
+    system = HubBeam.paper()
+    ref = _scan_roots_mp(system, hub, 12)
+    calls = []
+    counting = modes._isolated_by_counting
+
+    def spy(*args):
+        calls.append(args[1])
+        return counting(*args)
+
+    monkeypatch.setattr(modes, "_isolated_by_counting", spy)
+    lam = modes.natural_lambdas(system.dimensionless, 12, hub)
+    assert calls == []  # cells of π/2: the sign changes match the count
+    np.testing.assert_allclose(lam, ref, rtol=1e-12, atol=0)
+    monkeypatch.setattr(modes, "_CELL", 3 * np.pi)
+    lam = modes.natural_lambdas(system.dimensionless, 12, hub)
+    assert calls == [12]
+    np.testing.assert_allclose(lam, ref, rtol=1e-12, atol=0)
+
+
 systems = strategies.systems(wide=True)
 
 

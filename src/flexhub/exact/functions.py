@@ -48,6 +48,16 @@ _HCOEF = _COEF[:, 1:]
 SMALL_LAMBDA = 1.5
 
 
+_COEF_LISTS = tuple(row.tolist() for row in _COEF)
+
+
+def _horner_scalar(coef: list[float], t: Any) -> Any:
+    out = coef[-1]
+    for c in coef[-2::-1]:
+        out = out * t + c
+    return out
+
+
 def _horner(coef: NDArray[np.float64], t: NDArray[Any]) -> NDArray[Any]:
     out = np.full_like(t, coef[-1])
     for c in coef[-2::-1]:
@@ -55,8 +65,49 @@ def _horner(coef: NDArray[np.float64], t: NDArray[Any]) -> NDArray[Any]:
     return out
 
 
+# Terms needed for |μ| ≤ bound: the first neglected term |μ|ⁿ/(4n)! is below 2⁻⁶⁴ (f_0 ≈ 1).
+_TERMS_FOR = [
+    (next(n for n in range(1, _NTERMS) if r**n / factorial(4 * n) < 2.0**-64), r)
+    for r in (0.25, 1.0, 2.0, SMALL_LAMBDA**4 * 1.0001, 10.0)
+]
+
+
+def _series_terms(mu: NDArray[Any]) -> int:
+    r = float(np.max(np.abs(mu)))
+    return next((n for n, bound in _TERMS_FOR if r <= bound), _NTERMS)
+
+
 def krylov(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
-    """``f_0 … f_3`` at ``μ`` (power series; accurate for |μ| ≲ 10)."""
+    """``f_0 … f_3`` at ``μ`` (power series; accurate for |μ| ≲ 10).
+
+    On an array of float or complex μ, the powers ``μⁿ`` are formed once and the four
+    series summed as one real matrix product (on the real and imaginary parts alike, so that
+    conjugate μ give conjugate values bit for bit), with as many terms as the largest |μ|
+    needs. A Python scalar, or another dtype (mpmath objects), takes Horner's rule (on a
+    Python float that costs a few microseconds where any array call costs more).
+    """
+    if isinstance(mu, float | complex):
+        f0, f1, f2, f3 = (_horner_scalar(c, mu) for c in _COEF_LISTS)
+        return f0, f1, f2, f3
+    mu = np.asarray(mu)
+    if mu.size and mu.dtype in (np.float64, np.complex128):
+        nt = _series_terms(mu)
+        flat = mu.reshape(-1)
+        pw = np.empty((nt, flat.size), dtype=flat.dtype)
+        pw[0] = 1.0
+        pw[1] = flat
+        for k in range(2, nt):
+            np.multiply(pw[k - 1], flat, out=pw[k])
+        if flat.dtype == np.complex128:
+            f = (_COEF[:, :nt] @ pw.view(np.float64)).view(np.complex128)
+        else:
+            f = _COEF[:, :nt] @ pw
+        return (
+            f[0].reshape(mu.shape),
+            f[1].reshape(mu.shape),
+            f[2].reshape(mu.shape),
+            f[3].reshape(mu.shape),
+        )
     return (
         _horner(_COEF[0], mu),
         _horner(_COEF[1], mu),
@@ -97,7 +148,7 @@ def _coefficients(
     return dc[:4], df
 
 
-def small_tip(mu: Any, dims: tuple[float, float, float, float]) -> tuple[Any, Any, Any, Any]:
+def small_tip(mu: Any, dims: tuple[Any, Any, Any, Any]) -> tuple[Any, Any, Any, Any]:
     """The Krylov 2×2 tip system with θ = 1, for small |μ| (the paper's exp[Qx] route).
 
     Unknowns are C = w''(0)·L and D = w'''(0)·L² (normalised); the rows are the tip shear and
@@ -186,11 +237,11 @@ def characteristic_complex(
     E2, F2 = E * E, F * F
     chs, shs = 1.0 + E2, 1.0 - E2
     cs, ss = 1.0 + F2, 1j * (1.0 - F2)
-    terms = (4.0 * E * F, shs * cs, chs * ss, chs * cs, shs * ss)
-    dc, df = _coefficients(lam, rhat, mhat, jhat, hhat)
-    Dc = sum(a * t for a, t in zip(dc, terms[:4], strict=True))
-    Df = sum(a * t for a, t in zip(df, terms, strict=True))
-    return Dc, Df
+    shc, chs_ = shs * cs, chs * ss
+    # the terms of the real forms, each times 4e^{−λ}e^{iλ}: the same regrouped coefficients
+    t = (4.0 * E * F, shc + chs_, shc - chs_, chs * cs, shs * ss)
+    dims = (rhat, mhat, jhat, hhat)
+    return _dc_real(lam, t, *dims), _df_real(lam, t, *dims)
 
 
 def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:
@@ -207,17 +258,8 @@ def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:
     return i - (1 - parity * sgn) // 2
 
 
-def hub_ratio_real(
-    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``(Δ_c, Δ_f)`` times 2e^{−λ} on the real λ axis, lean: the fast path of θ/u on s = jω.
-
-    The same product forms as :func:`characteristic_real`, with the polynomial coefficients
-    regrouped in u = λ² so that a point costs three transcendental functions and ~40 flops.
-    """
-    r, m, j, h = rhat, mhat, jhat, hhat
-    p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
-    k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
+def _real_terms(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """``2e^{−λ}`` and the scaled products ``sh·c ± ch·s``, ``ch·c``, ``sh·s`` (times 2e^{−λ})."""
     e1 = np.exp(-lam)
     e2 = e1 * e1
     e1 *= 2.0
@@ -226,26 +268,72 @@ def hub_ratio_real(
     shs = 1.0 - e2
     shc = shs * c
     chs_ = chs * s
-    chc = chs * c
+    return e1, shc + chs_, shc - chs_, chs * c, shs * s
+
+
+def _dc_real(lam: Any, t: tuple[Any, ...], r: Any, m: Any, j: Any, h: Any) -> Any:
+    e1, plus, minus, chc, _ = t
+    u = lam * lam
+    jm2 = j * m * (u * u)
+    return (1.0 + jm2) * e1 + m * lam * minus - j * lam * u * plus + (1.0 - jm2) * chc
+
+
+def _df_real(lam: Any, t: tuple[Any, ...], r: Any, m: Any, j: Any, h: Any) -> Any:
+    e1, plus, minus, chc, shss = t
+    p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
+    k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
     u = lam * lam
     u2 = u * u
-    jm = j * m
-    dc = (
-        (1.0 + jm * u2) * e1
-        + m * lam * (shc - chs_)
-        - j * lam * u * (shc + chs_)
-        + (1.0 - jm * u2) * chc
-    )
-    A = lam * u * (w7 * u2 - p)
-    B = lam * (1.0 - q * u2)
-    df = (
-        -h * u2 * (1.0 + jm * u2) * e1
-        + A * (shc + chs_)
-        + B * (shc - chs_)
+    return (
+        -h * u2 * (1.0 + j * m * u2) * e1
+        + lam * u * (w7 * u2 - p) * plus
+        + lam * (1.0 - q * u2) * minus
         + u2 * (k8 * u2 - k4) * chc
-        + u * (z6 * u2 - z) * (shs * s)
+        + u * (z6 * u2 - z) * shss
     )
-    return dc, df
+
+
+def hub_ratio_real(
+    lam: NDArray[np.float64], rhat: float, mhat: float, jhat: float, hhat: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(Δ_c, Δ_f)`` times 2e^{−λ} on the real λ axis, lean: the fast path of θ/u on s = jω.
+
+    The same product forms as :func:`characteristic_real`, with the polynomial coefficients
+    regrouped in u = λ² so that a point costs three transcendental functions and ~40 flops.
+    """
+    t = _real_terms(lam)
+    dims = (rhat, mhat, jhat, hhat)
+    return _dc_real(lam, t, *dims), _df_real(lam, t, *dims)
+
+
+def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray[np.float64]:
+    """Δ_f (free hub) or Δ_c (clamped), scaled as in :func:`characteristic_real`, alone.
+
+    What the root finder evaluates: one function, three transcendental calls a point (the
+    lean forms of :func:`hub_ratio_real`) instead of the four functions the count needs. The
+    ratios in ``dims`` may be arrays broadcast against ``lam`` (one system per element).
+    """
+    lam = np.asarray(lam, dtype=float)
+    small = lam <= SMALL_LAMBDA
+    anysmall = bool(small.any())
+    big = np.where(small, 2.0 * SMALL_LAMBDA, lam) if anysmall else lam
+    one = _df_real if hub == "free" else _dc_real
+    out: NDArray[np.float64] = one(big, _real_terms(big), *dims)
+    if anysmall:
+        out = np.array(np.broadcast_to(out, lam.shape))
+        idx = np.flatnonzero(small.reshape(-1))
+        flat = out.reshape(-1)
+        if idx.size <= 4 and not any(np.ndim(v) for v in dims):
+            # the one or two low roots a refinement step carries: Python floats are faster
+            for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
+                r, m, j, h = (float(v) for v in dims)
+                det, _, _, den = small_tip(x**4, (r, m, j, h))
+                flat[i] = -2.0 * (den if hub == "free" else det)
+            return out
+        ra, ma, ja, ha = (np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v for v in dims)
+        det, _, _, den = small_tip(lam[small] ** 4, (ra, ma, ja, ha))
+        out[small] = -2.0 * (den if hub == "free" else det)
+    return out
 
 
 def characteristic_scaled(

@@ -34,7 +34,12 @@ from ..lti.roots import refine_brackets
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
 from . import bvp
-from .functions import SMALL_LAMBDA, characteristic_real, clamped_clamped_count
+from .functions import (
+    SMALL_LAMBDA,
+    characteristic_one,
+    characteristic_real,
+    clamped_clamped_count,
+)
 
 Dims = tuple[float, float, float, float]
 FArray = NDArray[np.float64]
@@ -55,16 +60,40 @@ def count_below(dims: Dims, lam: FArray, hub: Hub) -> NDArray[np.int64]:
 
 
 def _char(dims: Dims, lam: FArray, hub: Hub) -> FArray:
-    return characteristic_real(lam, *dims)["Df" if hub == "free" else "Dc"]
+    return characteristic_one(lam, dims, hub)
+
+
+#: Width of the cells whose ends are compared (roots are about π apart at high λ).
+_CELL = np.pi / 2
 
 
 def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
-    """Wavenumbers λ₁ < … < λₙ of the first n flexible modes."""
+    """Wavenumbers λ₁ < … < λₙ of the first n flexible modes.
+
+    The certificate is the mode count J(hi) at the top of a grid of cells: if exactly J(hi)
+    cells show a sign change of Δ (whose zeros are the natural frequencies), each of them
+    holds exactly one root and no other cell holds any, since a sign change means at least
+    one root in its cell. That costs one evaluation of Δ per grid point and the count at one
+    point; where it does not hold (two roots in a cell, a double root, a root on the grid),
+    :func:`_isolated_by_counting` counts every cell and splits those that hold several.
+    """
     hi = (n + 2) * np.pi
-    while count_below(dims, np.array([hi]), hub)[0] < n:
+    while (top := int(count_below(dims, np.array([hi]), hub)[0])) < n:
         hi *= 1.5
-    # cells of π/2: roots are about π apart, so a cell seldom holds two (those are split)
-    grid = np.linspace(0.0, hi, int(np.ceil(hi / (np.pi / 2))) + 1)
+    grid = np.linspace(0.0, hi, int(np.ceil(hi / _CELL)) + 1)
+    g = _char(dims, grid, hub)
+    sg = np.sign(g)
+    cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
+    if cells.size != top or not np.all(sg):
+        return _isolated_by_counting(dims, n, hub, grid)
+    i = cells[:n]
+    return refine_brackets(
+        lambda lam: _char(dims, lam, hub), grid[i], grid[i + 1], values=(g[i], g[i + 1])
+    )
+
+
+def _isolated_by_counting(dims: Dims, n: int, hub: Hub, grid: FArray) -> FArray:
+    """The first n roots, each isolated by counting every cell and splitting the crowded."""
     cnt = count_below(dims, grid, hub)
     lo, up = grid[:-1], grid[1:]
     clo, cup = cnt[:-1], cnt[1:]

@@ -309,17 +309,23 @@ def continuous_phase(
 
 
 def refine_brackets(
-    f: Callable[..., FArray], lo: FArray, up: FArray, indexed: bool = False
+    f: Callable[..., FArray],
+    lo: FArray,
+    up: FArray,
+    indexed: bool = False,
+    values: tuple[FArray, FArray] | None = None,
 ) -> FArray:
     """The sign change of f in each bracket [lo, up], to the last bit.
 
     With ``indexed``, f is called as ``f(x, idx)`` with the indices of the brackets x belongs
-    to (for an f that carries per-bracket data, such as one system per bracket).
+    to (for an f that carries per-bracket data, such as one system per bracket). ``values``
+    are f(lo), f(up) where the caller has them already (they are not evaluated again).
 
-    Regula falsi with the Illinois modification (superlinear, ~10 steps), safeguarded: a step
-    that leaves the bracket, or fails to halve it, becomes a bisection, so the bracket always
-    shrinks at least as fast as plain bisection does every other step. Each step evaluates f
-    only on the brackets still open (the active set shrinks as they close).
+    Regula falsi with the Anderson–Björck modification (superlinear, ~6 steps from a cell of
+    π/2), safeguarded: a step that leaves the bracket, or fails to halve it in three, becomes a
+    bisection, so the bracket always shrinks at least as fast as plain bisection does every
+    third step. Each step evaluates f only on the brackets still open (the active set shrinks
+    as they close).
     """
     lo = np.array(lo, dtype=float)
     up = np.array(up, dtype=float)
@@ -329,7 +335,7 @@ def refine_brackets(
     def ev(x: FArray) -> FArray:
         return f(x, act) if indexed else f(x)
 
-    flo, fup = ev(lo), ev(up)
+    flo, fup = (ev(lo), ev(up)) if values is None else (np.array(v, dtype=float) for v in values)
     side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
     width = up - lo
     for it in range(200):
@@ -338,17 +344,24 @@ def refine_brackets(
         # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
         # that the last steps close the bracket instead of stalling at one end
         tiny = 2.0 * np.spacing(up)
-        c = np.clip(np.where(np.isfinite(c), c, 0.5 * (lo + up)), lo + tiny, up - tiny)
-        bad = (up - lo <= 2.0 * tiny) | (it % 3 == 2) & (up - lo > 0.5 * width)
-        c = np.where(bad, 0.5 * (lo + up), c)
+        mid = 0.5 * (lo + up)
+        c = np.minimum(np.maximum(np.where(np.isfinite(c), c, mid), lo + tiny), up - tiny)
+        bad = up - lo <= 2.0 * tiny
         if it % 3 == 2:
+            bad |= up - lo > 0.5 * width
             width = up - lo
+        c = np.where(bad, mid, c)
         fc = ev(c)
         hit = fc == 0
-        left = (np.sign(fc) == np.sign(flo)) & ~hit  # root in (c, up]
-        # Illinois: halve the stale end's value when the same end moves twice running
-        fup = np.where(left & (side == -1), 0.5 * fup, fup)
-        flo = np.where(~left & ~hit & (side == 1), 0.5 * flo, flo)
+        left = ((fc > 0) == (flo > 0)) & ~hit  # root in (c, up]
+        # Anderson–Björck: when the same end moves twice running, scale the stale end's value
+        # by 1 − f(c)/f(moved end), or halve it (Illinois) where that factor is not positive
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = 1.0 - fc / np.where(left, flo, fup)
+        g = np.where(g > 0, g, 0.5)
+        stale = side == np.where(left, -1, 1)
+        fup = np.where(left & stale, g * fup, fup)
+        flo = np.where(~left & ~hit & stale, g * flo, flo)
         lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
         up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
         side = np.where(left, -1, 1).astype(np.int8)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..exact.functions import characteristic_real
+from ..exact.functions import characteristic_one
 from ..exact.modes import count_below, natural_lambdas
 from ..exact.transfer import ExactModel
 from ..feedback.controllers import ControllerLike, as_controller
@@ -104,7 +104,7 @@ def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free
     S = dims.shape[0]
     if S == 0:
         return np.zeros((0, n))
-    step = np.pi / 4
+    step = np.pi / 2
     hi = np.full(S, (n + 2) * np.pi)
     d4 = [dims[:, j] for j in range(4)]
     for _ in range(60):  # widen until every system has n roots below hi
@@ -112,23 +112,27 @@ def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free
         if not short.any():
             break
         hi = np.where(short, hi * 1.5, hi)
+    top = count_below(tuple(d4), hi, hub)  # type: ignore[arg-type]
     m = int(np.ceil(hi.max() / step)) + 1
     grid = np.linspace(0.0, 1.0, m)[None, :] * hi[:, None]  # (S, m), one row per system
-    cnt = count_below(tuple(d[:, None] for d in d4), grid, hub)  # type: ignore[arg-type]
+    # the certificate of natural_lambdas, row by row: as many sign changes of Δ below hi as
+    # the count J(hi) says there are roots, so each such cell holds exactly one
+    g = characteristic_one(grid, tuple(d[:, None] for d in d4), hub)
+    sg = np.sign(g)
+    change = sg[:, :-1] * sg[:, 1:] < 0
+    k = np.cumsum(change, axis=1) - 1  # which root a cell holds
+    ok = (change.sum(axis=1) == top) & np.all(sg != 0, axis=1)
     lam = np.full((S, n), np.nan)
-    d = np.diff(cnt, axis=1)
-    row, col = np.nonzero((d > 0) & (cnt[:, :-1] < n))
-    per_row = np.bincount(row, minlength=S)
-    # a system whose cells each hold one root, n of them: vectorised; else the one-system route
-    ok = (per_row == n) & ~np.any(d > 1, axis=1)
-    keep = ok[row]
-    row, col = row[keep], col[keep]
+    row, col = np.nonzero(change & (k < n) & ok[:, None])
     if row.size:
-        lo, up, k = grid[row, col], grid[row, col + 1], cnt[row, col]
+        lo, up = grid[row, col], grid[row, col + 1]
         dd = tuple(dims[row, j] for j in range(4))
-        key = "Df" if hub == "free" else "Dc"
-        lam[row, k] = refine_brackets(
-            lambda x, i: characteristic_real(x, *(v[i] for v in dd))[key], lo, up, indexed=True
+        lam[row, k[row, col]] = refine_brackets(
+            lambda x, i: characteristic_one(x, tuple(v[i] for v in dd), hub),
+            lo,
+            up,
+            indexed=True,
+            values=(g[row, col], g[row, col + 1]),
         )
     fallback = np.flatnonzero(~ok)
     for i in fallback.tolist():
