@@ -158,6 +158,16 @@ freqs = st.complex_numbers(
 )
 
 
+def test_conjugate_symmetry_bit_for_bit_on_arrays():
+    # s and conj(s) at different places of one array (the series and the product forms,
+    # summed as matrix products over many points): conjugate values, to the last bit
+    rng = np.random.default_rng(3)
+    s = np.geomspace(1e-2, 1e4, 3000) * np.exp(1j * rng.uniform(0.0, np.pi, 3000))
+    m = ExactModel(HubBeam.paper())
+    g = m.hub_angle(np.concatenate([s, np.conj(s[::-1])]))
+    np.testing.assert_array_equal(g[:3000], np.conj(g[3000:][::-1]))
+
+
 @settings(max_examples=60, deadline=None)
 @given(systems, freqs)
 def test_property_conjugate_symmetry(system, s):

@@ -259,16 +259,25 @@ def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def _real_terms(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-    """``2e^{−λ}`` and the scaled products ``sh·c ± ch·s``, ``ch·c``, ``sh·s`` (times 2e^{−λ})."""
-    e1 = np.exp(-lam)
-    e2 = e1 * e1
+    """``2e^{−λ}`` and the scaled products ``sh·c ± ch·s``, ``ch·c``, ``sh·s`` (times 2e^{−λ}).
+
+    Written in place where it can be: at a chunk of points each temporary is an allocation,
+    and those (not the arithmetic) would cost as much as the three transcendental calls.
+    """
+    e1 = np.negative(lam)
+    np.exp(e1, out=e1)
+    chs = e1 * e1
+    shs = np.subtract(1.0, chs)
+    chs += 1.0
     e1 *= 2.0
     c, s = np.cos(lam), np.sin(lam)
-    chs = 1.0 + e2
-    shs = 1.0 - e2
     shc = shs * c
     chs_ = chs * s
-    return e1, shc + chs_, shc - chs_, chs * c, shs * s
+    np.multiply(chs, c, out=chs)  # ch·c
+    np.multiply(shs, s, out=shs)  # sh·s
+    np.add(shc, chs_, out=c)  # sh·c + ch·s
+    np.subtract(shc, chs_, out=s)  # sh·c − ch·s
+    return e1, c, s, chs, shs
 
 
 def _dc_real(lam: Any, t: tuple[Any, ...], r: Any, m: Any, j: Any, h: Any) -> Any:

@@ -161,13 +161,28 @@ class ExactModel(Model):
         return -(z * z), huge
 
     # ------------------------------------------------------------------ small-|λ| pieces
-    def _hub_angle_axis(self, lam: NDArray[np.float64]) -> Array:
+    def _hub_angle_axis(self, lam: NDArray[np.float64]) -> NDArray[np.float64]:
         """θ̄/ū on s = jω from the real product forms; λ = √(|ω|/ω_ref) > 1.5, real."""
         dcr, dfr = hub_ratio_real(lam, *self._dims)
-        g = np.zeros(lam.shape, dtype=complex)
-        scale = self._L / self._EI
-        g.real = np.divide(scale * dcr, dfr, out=np.full(lam.shape, np.inf), where=dfr != 0)
-        return g
+        dcr *= self._L / self._EI
+        return np.divide(dcr, dfr, out=np.full(lam.shape, np.inf), where=dfr != 0)
+
+    def _hub_angle_axis_series(self, w: NDArray[np.float64]) -> NDArray[np.float64]:
+        """θ̄/ū on s = jω for λ ≤ 1.5 (ω = |Im s| > 0), in real arithmetic: μ = λ⁴ is real.
+
+        The series route of :meth:`_hub_angle_flat` (``det/(μ Den′)``) without the complex
+        numbers it does not need there; below μ = 1e-200 the rigid double pole −1/(J ω²).
+        """
+        z = w / self._wref
+        mu = z * z
+        det, _, _, den = small_tip(mu, self._dims)
+        out = np.full(w.shape, -np.inf)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            np.divide((self._L / self._EI) * det, mu * den, out=out, where=den != 0)
+            tiny = mu < 1e-200
+            if tiny.any():
+                out[tiny] = (-1.0 / self._one.total_inertia) / w[tiny] / w[tiny]
+        return out
 
     # ------------------------------------------------------------------ hub angle
     def hub_angle(self, s: ArrayLike) -> Array:
@@ -203,10 +218,18 @@ class ExactModel(Model):
     def _hub_angle_flat(self, sa: Array) -> Array:
         scale = self._L / self._EI
         if not sa.real.any():
-            # all on s = jω and above the series range: skip the masks (the common FRF case)
-            lam = np.sqrt(np.abs(sa.imag) / self._wref)
-            if lam.min() > SMALL_LAMBDA and lam.max() <= 1e30:
-                return self._hub_angle_axis(lam)
+            # all on s = jω (the common FRF case): real arithmetic, no complex masks
+            w = np.abs(sa.imag)
+            lam = np.sqrt(w / self._wref)
+            if lam.max() <= 1e30 and w.min() > 0:
+                if lam.min() > SMALL_LAMBDA:
+                    return self._hub_angle_axis(lam) + 0j
+                small = lam <= SMALL_LAMBDA
+                g = np.empty(lam.shape)
+                g[small] = self._hub_angle_axis_series(w[small])
+                if not small.all():
+                    g[~small] = self._hub_angle_axis(lam[~small])
+                return g + 0j
         mu, huge = self._mu_huge(sa)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
@@ -223,7 +246,7 @@ class ExactModel(Model):
             ratio[tiny] = real_scale(inverse_square(sa[small][tiny]), 1.0 / self._one.total_inertia)
             out[small] = ratio
         if axis.any():
-            out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
+            out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref)) + 0j
         if large.any():
             lam, flip = canonical_lambda(mu[large])
             dc, df = characteristic_complex(lam, *self._dims)
