@@ -223,13 +223,13 @@ class ExactModel(Model):
             lam = np.sqrt(w / self._wref)
             if lam.max() <= 1e30 and w.min() > 0:
                 if lam.min() > SMALL_LAMBDA:
-                    return self._hub_angle_axis(lam) + 0j
+                    return self._hub_angle_axis(lam).astype(np.complex128)
                 small = lam <= SMALL_LAMBDA
-                g = np.empty(lam.shape)
-                g[small] = self._hub_angle_axis_series(w[small])
+                r = np.empty(lam.shape)
+                r[small] = self._hub_angle_axis_series(w[small])
                 if not small.all():
-                    g[~small] = self._hub_angle_axis(lam[~small])
-                return g + 0j
+                    r[~small] = self._hub_angle_axis(lam[~small])
+                return r.astype(np.complex128)
         mu, huge = self._mu_huge(sa)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
@@ -246,7 +246,7 @@ class ExactModel(Model):
             ratio[tiny] = real_scale(inverse_square(sa[small][tiny]), 1.0 / self._one.total_inertia)
             out[small] = ratio
         if axis.any():
-            out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref)) + 0j
+            out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
             lam, flip = canonical_lambda(mu[large])
             dc, df = characteristic_complex(lam, *self._dims)
