@@ -48,9 +48,6 @@ _HCOEF = _COEF[:, 1:]
 SMALL_LAMBDA = 1.5
 
 
-_COEF_LISTS = tuple(row.tolist() for row in _COEF)
-
-
 def _horner_scalar(coef: list[float], t: Any) -> Any:
     out = coef[-1]
     for c in coef[-2::-1]:
@@ -77,48 +74,55 @@ def _series_terms(mu: NDArray[Any]) -> int:
     return next((n for n, bound in _TERMS_FOR if r <= bound), _NTERMS)
 
 
-def krylov(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
-    """``f_0 … f_3`` at ``μ`` (power series; accurate for |μ| ≲ 10).
+# f_0 … f_3 and h_0 … h_3 = f_4 … f_7 on one table of coefficients (rows), terms in columns
+_ALL = np.vstack([_COEF, np.pad(_HCOEF, ((0, 0), (0, 1)))])
+_ALL_LISTS = [row.tolist() for row in _ALL]
 
-    On an array of float or complex μ, the powers ``μⁿ`` are formed once and the four
-    series summed as one real matrix product (on the real and imaginary parts alike, so that
+
+def _series(mu: NDArray[Any], rows: int, first: int = 0) -> tuple[NDArray[Any], ...]:
+    """Rows ``first … rows−1`` of :data:`_ALL` summed at μ, by Horner or by one matrix product.
+
+    On an array of float or complex μ, the powers ``μⁿ`` are formed once and the series
+    summed as one real matrix product (on the real and imaginary parts alike, so that
     conjugate μ give conjugate values bit for bit), with as many terms as the largest |μ|
     needs. A Python scalar, or another dtype (mpmath objects), takes Horner's rule (on a
     Python float that costs a few microseconds where any array call costs more).
     """
     if isinstance(mu, float | complex):
-        f0, f1, f2, f3 = (_horner_scalar(c, mu) for c in _COEF_LISTS)
-        return f0, f1, f2, f3
+        return tuple(_horner_scalar(_ALL_LISTS[j], mu) for j in range(first, rows))
     mu = np.asarray(mu)
-    if mu.size and mu.dtype in (np.float64, np.complex128):
-        nt = _series_terms(mu)
-        flat = mu.reshape(-1)
-        pw = np.empty((nt, flat.size), dtype=flat.dtype)
-        pw[0] = 1.0
+    if not (mu.size and mu.dtype in (np.float64, np.complex128)):
+        return tuple(_horner(_ALL[j], mu) for j in range(first, rows))
+    nt = _series_terms(mu)
+    flat = mu.reshape(-1)
+    pw = np.empty((nt, flat.size), dtype=flat.dtype)
+    pw[0] = 1.0
+    if nt > 1:
         pw[1] = flat
-        for k in range(2, nt):
-            np.multiply(pw[k - 1], flat, out=pw[k])
-        if flat.dtype == np.complex128:
-            f = (_COEF[:, :nt] @ pw.view(np.float64)).view(np.complex128)
-        else:
-            f = _COEF[:, :nt] @ pw
-        return (
-            f[0].reshape(mu.shape),
-            f[1].reshape(mu.shape),
-            f[2].reshape(mu.shape),
-            f[3].reshape(mu.shape),
-        )
-    return (
-        _horner(_COEF[0], mu),
-        _horner(_COEF[1], mu),
-        _horner(_COEF[2], mu),
-        _horner(_COEF[3], mu),
-    )
+    for k in range(2, nt):
+        np.multiply(pw[k - 1], flat, out=pw[k])
+    coef = _ALL[first:rows, :nt]
+    if flat.dtype == np.complex128:
+        f = (coef @ pw.view(np.float64)).view(np.complex128)
+    else:
+        f = coef @ pw
+    return tuple(row.reshape(mu.shape) for row in f)
+
+
+def krylov(mu: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """``f_0 … f_3`` at ``μ`` (power series; accurate for |μ| ≲ 10); see :func:`_series`."""
+    f0, f1, f2, f3 = _series(mu, 4)
+    return f0, f1, f2, f3
 
 
 def krylov_h(mu: NDArray[Any], count: int = 2) -> tuple[NDArray[Any], ...]:
     """``h_j = (f_j − 1/j!)/μ = f_{j+4}`` for j < count (2 or 4), without cancellation."""
-    return tuple(_horner(_HCOEF[j], mu) for j in range(count))
+    return _series(mu, 4 + count, 4)
+
+
+def krylov_with_h(mu: NDArray[Any], count: int = 2) -> tuple[NDArray[Any], ...]:
+    """``f_0 … f_3`` and ``h_0 … h_{count−1}`` at μ from one table of powers."""
+    return _series(mu, 4 + count)
 
 
 def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,7 @@ from .functions import (
     characteristic_scaled,
     hub_ratio_real,
     krylov,
-    krylov_h,
+    krylov_with_h,
     small_tip,
 )
 from .modes import clamped_modes, count_below, modal_data, mode_shapes, natural_lambdas
@@ -331,7 +332,10 @@ class ExactModel(Model):
 
         Returns ȳ/L for order 0, ȳ' for 1, L·w'' for 2 and L²·w''' for 3. Each frequency is
         solved once and evaluated at every position it pairs with; the three regimes of |λ|
-        (series, exponential basis, hub only) are separate steps.
+        (series, exponential basis, hub only) are separate steps. Where the points come
+        frequency by frequency (s varies slowest, as in ``s[:, None]`` against ``x[None, :]``)
+        they are taken in blocks of whole frequencies, so the cost stays linear in their
+        number: each block's temporaries fit in cache.
         """
         sa = np.asarray(s, dtype=complex)
         xhat = check_x(self.system, x) / self._L
@@ -339,12 +343,35 @@ class ExactModel(Model):
         sf = sa.reshape(-1)
         inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
+        block = 4 * _CHUNK
+        if inv.size <= block or sf.size < 2 or np.any(inv[1:] < inv[:-1]):
+            return self._fields_flat(sf, inv, xb, order).reshape(shape)
+        out = np.empty(inv.shape, dtype=complex)
+        for a in range(0, inv.size, block):
+            i = inv[a : a + block]
+            lo = i[0]
+            out[a : a + block] = self._fields_flat(
+                sf[lo : i[-1] + 1], i - lo, xb[a : a + block], order
+            )
+        return out.reshape(shape)
+
+    def _fields_flat(
+        self, sf: Array, inv: NDArray[np.intp], xb: NDArray[np.float64], order: int
+    ) -> Array:
+        """:meth:`_fields` on flat points: frequency ``sf[inv[k]]`` at position ``xb[k]``."""
         mu, huge = self._mu_huge(sf)
         small = np.abs(mu) <= SMALL_LAMBDA**4
         large = ~(small | huge)
-        out = np.empty(inv.shape, dtype=complex)
-        steps = ((small, self._small_field), (large, self._large_field), (huge, self._huge_field))
-        for mask, step in steps:
+        axis = not sf.real.any()
+        steps: list[tuple[NDArray[np.bool_], Callable[..., NDArray[Any]]]]
+        if axis:
+            # all on s = jω: μ is real and so are the fields; real arithmetic throughout
+            steps = [(small, self._small_field_axis), (large, self._large_field_axis)]
+        else:
+            steps = [(small, self._small_field), (large, self._large_field)]
+        steps.append((huge, self._huge_field))
+        out = np.empty(inv.shape, dtype=float if axis else complex)
+        for mask, fn in steps:
             if not mask.any():
                 continue
             idx = np.flatnonzero(mask)
@@ -352,29 +379,100 @@ class ExactModel(Model):
             # position of each selected point's frequency within idx
             where = np.full(sf.size, -1)
             where[idx] = np.arange(idx.size)
-            out[sel] = step(sf[idx], mu[idx], where[inv[sel]], xb[sel], order)
-        return _real_on_axes(out, mu[inv]).reshape(shape)
+            val = fn(sf[idx], mu[idx], where[inv[sel]], xb[sel], order)
+            out[sel] = val.real if axis else val
+        if axis:
+            return out.astype(np.complex128)
+        return _real_on_axes(out, mu[inv])
 
     def _small_field(
-        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+        self,
+        s: Array,
+        mu: NDArray[Any],
+        pos: NDArray[np.intp],
+        xs: NDArray[np.float64],
+        order: int,
+        tip: tuple[Any, Any, Any, Any] | None = None,
     ) -> Array:
-        """|λ| ≤ 1.5: Krylov power series, with the rigid part (r + x)θ and μ taken out."""
-        det, nc, nd, den = (v[pos] for v in small_tip(mu, self._dims))
+        """|λ| ≤ 1.5: Krylov power series, with the rigid part (r + x)θ and μ taken out.
+
+        ``tip`` is :func:`small_tip` at every μ, where the caller has it (chunks share it).
+        """
+        tip = small_tip(mu, self._dims) if tip is None else tip
+        det, nc, nd, den = (v[pos] for v in tip)
         mu = mu[pos]
         r = self._dims[0]
         t = mu * xs**4
-        g0, g1, g2, g3 = krylov(t)
+        if order <= 1:
+            g0, g1, g2, g3, h0, h1 = krylov_with_h(t, 2)
+        else:
+            g0, g1, g2, g3 = krylov(t)
         if order == 0:
-            h0, h1 = krylov_h(t)
             num = det * xs**4 * (r * h0 + xs * h1) + nc * xs**2 * g2 + nd * xs**3 * g3
         elif order == 1:
-            h0, _ = krylov_h(t)
             num = det * (r * xs**3 * g3 + xs**4 * h0) + nc * xs * g1 + nd * xs**2 * g2
         elif order == 2:
             num = det * (r * xs**2 * g2 + xs**3 * g3) + nc * g0 + nd * xs * g1
         else:
             num = det * (r * xs * g1 + xs**2 * g2) + nc * mu * xs**3 * g3 + nd * g0
         return _safe_ratio(num, den)
+
+    def _small_field_axis(
+        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+    ) -> NDArray[np.float64]:
+        """:meth:`_small_field` on s = jω: the same series in real μ, in cache-sized chunks."""
+        mr = np.ascontiguousarray(mu.real)
+        tip = small_tip(mr, self._dims)
+        return _chunked(lambda p, x: self._small_field(s, mr, p, x, order, tip).real, pos, xs)
+
+    def _large_field_axis(
+        self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
+    ) -> NDArray[np.float64]:
+        """:meth:`_large_field` on s = jω (λ real): four real functions a point.
+
+        With λ real, ``e^{iλ(1−x̂)} = e^{iλ} conj(e^{iλx̂})``, so the field is
+        ``a e^{−λx̂} + b e^{−λ(1−x̂)} + c cos λx̂ + d sin λx̂`` with real a, b, c, d formed once
+        per frequency (the imaginary parts cancel: the answer is real); each derivative maps
+        (a, b, c, d) to λ(−a, b, d, −c). A point costs two real exponentials, a cosine, a sine
+        and a few multiply-adds.
+        """
+        lam = canonical_lambda(mu)[0].real
+        coef = bvp.solve(bvp.ExpBasis(lam.astype(complex)), (lam**4).astype(complex), self._dims)
+        eil = np.exp(1j * lam)
+        with np.errstate(invalid="ignore"):  # a pole: the coefficients are inf, see `bad`
+            c3 = coef[:, 2] + coef[:, 3] * eil
+            d3 = 1j * (coef[:, 2] - coef[:, 3] * eil)
+            k = [coef[:, 0].real, coef[:, 1].real, c3.real, d3.real]
+            for _ in range(order):
+                k = [-lam * k[0], lam * k[1], lam * k[3], -lam * k[2]]
+        theta = coef[:, 4].real
+        # exactly on a pole the 5×5 is singular: infinity, not inf − inf
+        bad = np.asarray(~np.isfinite(coef).all(axis=1))
+        rhat = self._dims[0]
+
+        def block(p: NDArray[np.intp], x: NDArray[np.float64]) -> NDArray[np.float64]:
+            lp = lam[p]
+            lx = lp * x
+            f = np.exp(-lx)
+            f *= k[0][p]
+            e2 = np.multiply(lp, x - 1.0)
+            np.exp(e2, out=e2)
+            e2 *= k[1][p]
+            f += e2
+            c = np.cos(lx)
+            c *= k[2][p]
+            f += c
+            np.sin(lx, out=lx)
+            lx *= k[3][p]
+            f += lx
+            if order == 0:
+                f -= (rhat + x) * theta[p]
+            elif order == 1:
+                f -= theta[p]
+            return np.where(bad[p], np.inf, f)
+
+        with np.errstate(invalid="ignore", over="ignore"):
+            return _chunked(block, pos, xs)
 
     def _large_field(
         self, s: Array, mu: Array, pos: NDArray[np.intp], xs: NDArray[np.float64], order: int
@@ -1004,6 +1102,19 @@ def _scaled(z: Array, k: float) -> Array:
     out = np.where(inf, z, 0.0)
     out[~inf] = z[~inf] * k
     return out
+
+
+def _chunked(
+    step: Callable[[NDArray[np.intp], NDArray[np.float64]], NDArray[Any]],
+    pos: NDArray[np.intp],
+    xs: NDArray[np.float64],
+    size: int = _CHUNK,
+) -> NDArray[Any]:
+    """``step(pos, xs)`` on cache-sized chunks of the points: linear in their number."""
+    if pos.size <= size:
+        return step(pos, xs)
+    parts = [step(pos[i : i + size], xs[i : i + size]) for i in range(0, pos.size, size)]
+    return np.concatenate(parts)
 
 
 def _real_on_axes(g: Array, mu: Array) -> Array:
