@@ -68,6 +68,38 @@ def test_fields_match_mpmath(case, key):
     np.testing.assert_array_less(np.abs(got - want) / scale, 1e-10)
 
 
+@pytest.mark.parametrize("key", ["deflection", "slope", "moment"])
+def test_fields_on_the_axis_match_mpmath(case, key):
+    # s = jω only: the real-arithmetic route (closed-form coefficients above λ = 1.5, the
+    # series in real μ below), on the grid and one position at a time (a single-x FRF)
+    _, model, xs, pts, refs = case
+    on = [i for i, s in enumerate(pts) if s.real == 0]
+    assert len(on) > 20
+    func = {"deflection": model.deflection, "slope": model.slope, "moment": model.bending_moment}[
+        key
+    ]
+    s = np.array([pts[i] for i in on])
+    want = np.array([refs[i][key] for i in on])
+    scale = np.abs(want).max(axis=1, keepdims=True)
+    got = func(s[:, None], np.array(xs)[None, :])
+    np.testing.assert_array_less(np.abs(got - want) / scale, 1e-10)
+    for k, x in enumerate(xs):
+        np.testing.assert_array_less(np.abs(func(s, x) - want[:, k]) / scale[:, 0], 1e-10)
+
+
+def test_fields_at_a_clamped_hub_frequency_are_finite_and_exact():
+    # there θ/u = 0 and the 2×2 tip system of the closed form is singular: nothing special
+    system = HubBeam.paper()
+    model = ExactModel(system)
+    xs = [0.5 * system.length, system.length]
+    for w in model.natural_frequencies(3, hub="clamped"):
+        ref = reference(system, 1j * w, xs)
+        got = model.deflection(1j * w, np.array(xs))
+        assert np.isfinite(got).all()
+        want = np.array(ref["deflection"])
+        np.testing.assert_array_less(np.abs(got - want) / np.abs(want).max(), 1e-10)
+
+
 def _shoot(system, s):
     """θ/u and ȳ(L)/u by shooting on EI w'''' + ρ s² w = 0 with solve_ivp (DOP853)."""
     EI, rho, L, r = (
@@ -226,11 +258,20 @@ def test_property_boundary_conditions(system, s):
 def test_fields_on_an_exact_pole_are_complex_infinity(monkeypatch):
     # An exactly singular 5×5 (s exactly on a pole) yields infinite coefficients; the fields
     # must then be inf + 0j, not NaN, and raise no warning.
-    from flexhub.exact import bvp
+    # Both routes: the 5×5 solve off the axis, and the closed form on s = jω, whose
+    # hub-torque denominator vanishes there (coefficients inf, or nan where 0·inf).
+    from flexhub.exact import bvp, transfer
 
     m = ExactModel()
     monkeypatch.setattr(bvp, "solve", lambda basis, *a: np.full((basis.lam.size, 5), np.inf + 0j))
+
+    def on_pole(lam, dims):
+        inf = np.full(lam.shape, np.inf)
+        return inf, np.zeros(lam.shape) * inf, inf, -inf, inf
+
+    monkeypatch.setattr(transfer, "_axis_coefficients", on_pole)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        for f in (m.deflection(100j, [1.0, 4.0]), m.slope(100j, 2.0), m.bending_moment(100j, 1.0)):
-            assert np.all(np.isinf(np.real(f))) and not np.isnan(f).any()
+        for s in (100j, 1e-300 + 100j):
+            for f in (m.deflection(s, [1.0, 4.0]), m.slope(s, 2.0), m.bending_moment(s, 1.0)):
+                assert np.all(np.isinf(np.real(f))) and not np.isnan(f).any()

@@ -343,7 +343,7 @@ class ExactModel(Model):
         sf = sa.reshape(-1)
         inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
-        block = 4 * _CHUNK
+        block = _CHUNK
         if inv.size <= block or sf.size < 2 or np.any(inv[1:] < inv[:-1]):
             return self._fields_flat(sf, inv, xb, order).reshape(shape)
         out = np.empty(inv.shape, dtype=complex)
@@ -436,18 +436,13 @@ class ExactModel(Model):
         (a, b, c, d) to λ(−a, b, d, −c). A point costs two real exponentials, a cosine, a sine
         and a few multiply-adds.
         """
-        lam = canonical_lambda(mu)[0].real
-        coef = bvp.solve(bvp.ExpBasis(lam.astype(complex)), (lam**4).astype(complex), self._dims)
-        eil = np.exp(1j * lam)
-        with np.errstate(invalid="ignore"):  # a pole: the coefficients are inf, see `bad`
-            c3 = coef[:, 2] + coef[:, 3] * eil
-            d3 = 1j * (coef[:, 2] - coef[:, 3] * eil)
-            k = [coef[:, 0].real, coef[:, 1].real, c3.real, d3.real]
+        lam = np.sqrt(np.sqrt(np.abs(mu.real)))  # μ = λ⁴ ≥ 0 on the axis; contiguous
+        with np.errstate(invalid="ignore", divide="ignore"):  # a pole: see `bad`
+            *k, theta = _axis_coefficients(lam, self._dims)
             for _ in range(order):
                 k = [-lam * k[0], lam * k[1], lam * k[3], -lam * k[2]]
-        theta = coef[:, 4].real
-        # exactly on a pole the 5×5 is singular: infinity, not inf − inf
-        bad = np.asarray(~np.isfinite(coef).all(axis=1))
+        # exactly on a pole: infinity, not inf − inf
+        bad = ~np.isfinite(theta)
         rhat = self._dims[0]
 
         def block(p: NDArray[np.intp], x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -1102,6 +1097,49 @@ def _scaled(z: Array, k: float) -> Array:
     out = np.where(inf, z, 0.0)
     out[~inf] = z[~inf] * k
     return out
+
+
+def _axis_coefficients(
+    lam: NDArray[np.float64], dims: tuple[float, float, float, float]
+) -> tuple[NDArray[np.float64], ...]:
+    """(a, b, c, d, θ) of ``w = a e^{−λx̂} + b e^{−λ(1−x̂)} + c cos λx̂ + d sin λx̂`` per unit ũ.
+
+    The boundary-value problem on s = jω (λ real) in closed form, no 5×5 solve: with θ = 1
+    the root conditions ``w(0) = r̂, w'(0) = 1`` give a and d in terms of b and c, the tip
+    shear and moment conditions are a 2×2 system in (b, c), solved by Cramer's rule with its
+    rows scaled by 1/(1 + m̂λ) and 1/(1 + ĵλ³), and the hub equation gives the torque per
+    unit θ. Everything is multiplied by the 2×2 determinant before the last division, so the
+    clamped-hub frequencies (where the 2×2 is singular and θ = 0) are not special. All the
+    functions involved (e^{−λ}, cos λ, sin λ) are bounded, so nothing overflows or cancels
+    at high λ. Derivation: the rows of :func:`bvp.system_matrix` in the real basis.
+    """
+    r, m, j, h = dims
+    eps = np.exp(-lam)
+    co, si = np.cos(lam), np.sin(lam)
+    q = 1.0 / lam + r  # a = r − bε − c and d = q − 2bε − c
+    e2, ec, es = eps * eps, 2.0 * eps * co, 2.0 * eps * si
+    pe = r * eps
+    # w^(k)(1)/λ^k = u_k + b β_k + c γ_k after the root conditions
+    u0, b0, g0 = pe + q * si, 1.0 - e2 - es, co - eps - si
+    u1, b1, g1 = q * co - pe, 1.0 + e2 - ec, eps - si - co
+    u2, b2, g2 = pe - q * si, 1.0 - e2 + es, si - eps - co
+    u3, b3, g3 = -pe - q * co, 1.0 + e2 + ec, eps + si + co
+    M, J = m * lam, j * lam**3
+    ws, wm = 1.0 / (1.0 + M), 1.0 / (1.0 + J)
+    a11, a12, r1 = (b3 + M * b0) * ws, (g3 + M * g0) * ws, -(u3 + M * u0) * ws
+    a21, a22, r2 = (b2 - J * b1) * wm, (g2 - J * g1) * wm, -(u2 - J * u1) * wm
+    det = a11 * a22 - a12 * a21
+    nb = r1 * a22 - a12 * r2
+    nc = a11 * r2 - r1 * a21
+    na = r * det - eps * nb - nc
+    nd = q * det - 2.0 * eps * nb - nc
+    lam2 = lam * lam
+    # det × (hub torque per unit θ): r w'''(0) − w''(0) − ĥμ
+    den = (
+        r * lam2 * lam * (eps * nb - na - nd) - lam2 * (na + eps * nb - nc) - h * lam2 * lam2 * det
+    )
+    inv = 1.0 / den
+    return na * inv, nb * inv, nc * inv, nd * inv, det * inv
 
 
 def _chunked(
