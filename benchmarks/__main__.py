@@ -200,12 +200,26 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     lx = np.sqrt(w / system.frequency_scale)[:, None] * (x / system.length)[None, :]
     lam = np.sqrt(w / system.frequency_scale)[:, None]
     t_floor = timeit(lambda: (np.exp(-lx), np.exp(lx - lam), np.cos(lx), np.sin(lx)), repeat)
+    t_moment = timeit(lambda: exact.bending_moment(1j * w[:, None], x[None, :]), repeat)
+    # accuracy: the real-axis route against the complex 5×5 route (s nudged off the axis);
+    # the tests hold both to mpmath
+    g = exact.deflection(1j * w[:, None], x[None, :])
+    h = exact.deflection(1e-300 + 1j * w[:, None], x[None, :])
+    agree = float(np.max(np.abs(g - h)) / np.max(np.abs(h)))
+    # a single-x FRF (tip deflection) against θ/u, per frequency, on the same ω
+    wt = np.geomspace(0.1, 1000.0, sizes["frf_points"] * 10)
+    t_tip = timeit(lambda: exact.deflection(1j * wt, system.length), repeat)
+    t_hub = timeit(lambda: exact.hub_angle(1j * wt), repeat)
     return {
         "floor_seconds": t_floor,
         "positions": x.size,
         "frequencies": w.size,
         "seconds": t,
+        "moment_seconds": t_moment,
         "points_per_s": x.size * w.size / t,
+        "agreement_with_complex_route": agree,
+        "tip_frf_ns_per_frequency": 1e9 * t_tip / wt.size,
+        "hub_angle_ns_per_frequency": 1e9 * t_hub / wt.size,
     }
 
 
@@ -421,6 +435,16 @@ def markdown(res: dict[str, Any]) -> str:
         f"{d['seconds']:.3f} s ({d['points_per_s']:.3g} points/s; floor: the basis "
         f"exponentials at every point, {d['floor_seconds']:.3f} s) | | "
         f"{d['seconds'] / d['floor_seconds']:.3g}× floor |"
+    )
+    lines.append(
+        f"| 5. bending moment, same grid | {d['moment_seconds']:.3f} s (deflection agrees with "
+        f"the complex 5×5 route to {d['agreement_with_complex_route']:.1e} of its largest) | | "
+        f"{d['moment_seconds'] / d['floor_seconds']:.3g}× floor |"
+    )
+    lines.append(
+        f"| 5. tip deflection alone (one x), per ω | {d['tip_frf_ns_per_frequency']:.0f} ns "
+        f"(θ/u on the same ω: {d['hub_angle_ns_per_frequency']:.0f} ns) | | "
+        f"{d['tip_frf_ns_per_frequency'] / d['hub_angle_ns_per_frequency']:.2g}× θ/u |"
     )
     ft = res["fe_transfer"]
     lines.append(

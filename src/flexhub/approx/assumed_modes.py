@@ -25,6 +25,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from ..lti.blas import small_dense
 from ..system import HubBeam
 from .discrete import DiscreteModel
 
@@ -124,9 +125,6 @@ class AssumedModesModel(DiscreteModel):
         g = np.sqrt(p.bending_stiffness * w)[:, None] * d2
         mbeam = p.linear_density * (phi * w[:, None]).T @ phi
         self._build(mtq, mqq, g.T @ g, g, mbeam)
-        self._M = self._M.toarray()
-        self._K = self._K.toarray()
-        self._G = self._G.toarray()
 
     @property
     def mass_matrix(self) -> FArray:
@@ -144,7 +142,12 @@ class AssumedModesModel(DiscreteModel):
         """2-norm condition number of M after symmetric diagonal (Jacobi) scaling."""
         M = np.asarray(self._M)
         d = 1.0 / np.sqrt(np.diag(M))
-        return float(np.linalg.cond(M * np.outer(d, d)))
+        # M is symmetric: its 2-norm condition number is the ratio of its extreme |eigenvalues|
+        # (eigvalsh: half the work of the SVD np.linalg.cond uses)
+        with small_dense(M.shape[0]):
+            ev = np.linalg.eigvalsh(M * np.outer(d, d))
+        a = np.abs(ev)  # the singular values of a symmetric matrix
+        return float(a.max() / a.min()) if a.min() > 0 else float("inf")
 
     def appendage_output(self, kind: str, x: FArray) -> FArray:
         x = np.asarray(x, dtype=float).reshape(-1)

@@ -78,6 +78,9 @@ class DiscreteModel(Model):
         N = p.appendages
         m = int(Kqq.shape[0])
         self._n_app_dofs = m
+        if not any(sp.issparse(v) for v in (Mqq, Kqq, Gq, Mbeam)):
+            self._build_dense(np.tile(np.asarray(coupling, dtype=float), N), Mqq, Kqq, Gq, Mbeam)
+            return
         row = sp.csr_matrix(np.tile(np.asarray(coupling, dtype=float), N)[None, :])
         blocks_m = sp.block_diag([sp.csr_matrix(Mqq)] * N, format="csr")
         blocks_k = sp.block_diag([sp.csr_matrix(Kqq)] * N, format="csr")
@@ -94,6 +97,24 @@ class DiscreteModel(Model):
             + (p.beam_viscous / p.linear_density) * sp.block_diag([zero1, blocks_b], format="csr")
             + sp.block_diag([ch, sp.csr_matrix((N * m, N * m))], format="csr")
         )
+
+    def _build_dense(self, row: FArray, Mqq: FArray, Kqq: FArray, Gq: FArray, Mb: FArray) -> None:
+        """:meth:`_build` for dense blocks (assumed modes): numpy arrays, no sparse detour."""
+        p = self.system
+        N = p.appendages
+        n = 1 + N * Mqq.shape[0]
+        M = np.zeros((n, n))
+        M[0, 0] = p.total_inertia
+        M[0, 1:] = M[1:, 0] = row
+        M[1:, 1:] = sla.block_diag(*[Mqq] * N)
+        K = np.zeros((n, n))
+        K[1:, 1:] = sla.block_diag(*[Kqq] * N)
+        G = np.zeros((N * Gq.shape[0], n))
+        G[:, 1:] = sla.block_diag(*[Gq] * N)
+        C = p.kelvin_voigt * K
+        C[1:, 1:] += (p.beam_viscous / p.linear_density) * sla.block_diag(*[Mb] * N)
+        C[0, 0] += p.hub_viscous
+        self._M, self._K, self._G, self._C = M, K, G, C
 
     @property
     @abstractmethod
@@ -130,8 +151,10 @@ class DiscreteModel(Model):
     def strain_matrix(self) -> FArray | sp.csr_matrix:
         """G with K = GᵀG: rows are √(EI w_q) w''(x_q) at quadrature points."""
 
-    def _modes(self, hub: Hub) -> tuple[FArray, FArray]:
+    def _modes(self, hub: Hub, vectors: bool = True) -> tuple[FArray, FArray | None]:
         """All eigenpairs (ω², mass-normalised modes), ascending; hub DOF kept, 0 if clamped.
+
+        With ``vectors=False`` only the ω² (a values-only SVD, a fraction of the work).
 
         Square-root form: with K = GᵀG and the Cholesky factor M = RᵀR (after Jacobi
         scaling), the frequencies are the singular values of G R⁻¹. An SVD has absolute
@@ -151,6 +174,11 @@ class DiscreteModel(Model):
         with small_dense(n):
             R = sla.cholesky(M * np.outer(d, d))
             A = sla.solve_triangular(R, (G * d).T, trans="T").T  # G D R⁻¹
+            if not vectors:
+                s = sla.svd(A, compute_uv=False)
+                sv = np.zeros(n)
+                sv[: s.size] = s
+                return np.sort(sv) ** 2, None
             # the economy SVD has the full square Vᵀ whenever A has at least as many rows
             # as columns (the strain rows of G are quadrature points: many more than DOFs)
             _, s, vt = sla.svd(A, full_matrices=A.shape[0] < A.shape[1])
@@ -165,7 +193,14 @@ class DiscreteModel(Model):
     @cached_property
     def _eig(self) -> tuple[FArray, FArray]:
         """All eigenpairs of the free-hub model (mass-normalised), rigid mode first."""
-        return self._modes("free")
+        vals, vecs = self._modes("free")
+        assert vecs is not None
+        return vals, vecs
+
+    @cached_property
+    def _free_values(self) -> FArray:
+        """The free-hub ω² alone, rigid mode first (from the eigenpairs where known)."""
+        return self._eig[0] if "_eig" in self.__dict__ else self._modes("free", False)[0]
 
     def natural_frequencies(self, n: int | None = None, hub: Hub = "free") -> FArray:
         hub = check_hub(hub)
@@ -177,9 +212,9 @@ class DiscreteModel(Model):
         if ndof > DENSE_LIMIT or few:
             return self._sparse_frequencies(int(n), hub)
         if hub == "free":
-            vals = self._eig[0][1 : n + 1]
+            vals = self._free_values[1 : n + 1]
         else:
-            vals = self._modes("clamped")[0][:n]
+            vals = self._modes("clamped", False)[0][:n]
         return np.sqrt(np.maximum(vals, 0.0))
 
     def _sparse_frequencies(self, n: int, hub: Hub) -> FArray:
@@ -511,8 +546,9 @@ class DiscreteModel(Model):
             vals, vecs = vals[1 : n + 1], vecs[:, 1 : n + 1]
             sign = np.where(vecs[0] < 0, -1.0, 1.0)
         else:
-            vals, vecs = self._modes("clamped")
-            vals, vecs = vals[:n], vecs[:, :n]
+            vals, cvecs = self._modes("clamped")
+            assert cvecs is not None
+            vals, vecs = vals[:n], cvecs[:, :n]
             tip = self.output_matrix("deflection", np.array([self.system.length])) @ vecs
             sign = np.where(tip[0] < 0, -1.0, 1.0)
         vecs = vecs * sign
