@@ -208,7 +208,9 @@ class DiscreteModel(Model):
         avail = ndof - 1  # free: less the rigid mode; clamped: less the hub DOF
         n = avail if n is None else check_count(n, available=avail)
         # a few modes of a large model: sparse shift-invert, not the dense eigen-solution
-        few = ndof >= 400 and 2 * n + 6 < ndof // 4 and "_eig" not in self.__dict__
+        # (measured side by side: it wins while the n + 3 Lanczos vectors are under a sixth
+        # of the DOFs, e.g. 100 modes from E = 400 elements)
+        few = ndof >= 400 and 6 * (n + 3) < ndof and "_eig" not in self.__dict__
         if ndof > DENSE_LIMIT or few:
             return self._sparse_frequencies(int(n), hub)
         if hub == "free":

@@ -131,29 +131,26 @@ class FiniteElementModel(DiscreteModel):
         int_n = np.array([0.5, h / 12, 0.5, -h / 12])
         int_xn = np.array([3 / 20, h / 30, 7 / 20, -h / 20])
         n = 2 * E + 1
-        rows: list[NDArray[np.int64]] = []
-        cols: list[NDArray[np.int64]] = []
-        kv: list[FArray] = []
-        mv: list[FArray] = []
+        # every element at once: global DOFs (E, 4) of the local (ȳ, ȳ', ȳ, ȳ'), the clamped
+        # root's two (index ≤ 0) dropped from the triplets
+        dofs = 2 * np.arange(E)[:, None] - 1 + np.arange(4)[None, :]
+        rr = np.broadcast_to(dofs[:, :, None], (E, 4, 4))
+        cc = np.broadcast_to(dofs[:, None, :], (E, 4, 4))
+        live = (rr >= 1) & (cc >= 1)
+        r_k, c_k = rr[live] - 1, cc[live] - 1
+        kv = np.broadcast_to(ke, (E, 4, 4))[live]
+        mv = np.broadcast_to(me, (E, 4, 4))[live]
+        xe = h * np.arange(E)[:, None]
+        ce = p.linear_density * h * ((p.hub_radius + xe) * int_n + h * int_xn)  # (E, 4)
         coupling = np.zeros(n)
-        for e in range(E):
-            dofs, live = self._dofs(e)
-            d = dofs[live]
-            rr, cc = np.meshgrid(d, d, indexing="ij")
-            rows.append(rr.ravel())
-            cols.append(cc.ravel())
-            kv.append(ke[np.ix_(live, live)].ravel())
-            mv.append(me[np.ix_(live, live)].ravel())
-            xe = e * h
-            ce = p.linear_density * h * ((p.hub_radius + xe) * int_n + h * int_xn)
-            coupling[d] += ce[live]
+        ok = dofs >= 1
+        np.add.at(coupling, dofs[ok], ce[ok])
         # tip body on the last node: T_tip = ½m(ȳ̇(L) + (r+L)θ̇)² + ½I_tip(ȳ̇'(L) + θ̇)²
         coupling[n - 2] += p.tip_mass * (p.hub_radius + p.length)
         coupling[n - 1] += p.tip_inertia
-        r_k, c_k = np.concatenate(rows) - 1, np.concatenate(cols) - 1
         shape = (n - 1, n - 1)
-        K = sp.csr_matrix((np.concatenate(kv), (r_k, c_k)), shape=shape)
-        Mb = sp.csr_matrix((np.concatenate(mv), (r_k, c_k)), shape=shape)
+        K = sp.csr_matrix((kv, (r_k, c_k)), shape=shape)
+        Mb = sp.csr_matrix((mv, (r_k, c_k)), shape=shape)
         tip = sp.csr_matrix(
             ([p.tip_mass, p.tip_inertia], ([n - 3, n - 2], [n - 3, n - 2])), shape=shape
         )
@@ -164,15 +161,18 @@ class FiniteElementModel(DiscreteModel):
         p = self.system
         E = self.n_elements
         h = p.length / E
+        dofs = 2 * np.arange(E)[:, None] - 1 + np.arange(4)[None, :]  # (E, 4)
+        live = dofs >= 1
         rows, cols, vals = [], [], []
         for k, xi in enumerate((0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))):
             b = hermite(np.asarray(xi), h, 2) * np.sqrt(p.bending_stiffness * h / 2)
-            for e in range(E):
-                dofs, live = self._dofs(e)
-                rows += [2 * e + k] * int(live.sum())
-                cols += list(dofs[live] - 1)
-                vals += list(b[live])
-        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * E, 2 * E))
+            rows.append(np.broadcast_to(2 * np.arange(E)[:, None] + k, (E, 4))[live])
+            cols.append(dofs[live] - 1)
+            vals.append(np.broadcast_to(b, (E, 4))[live])
+        return sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(2 * E, 2 * E),
+        )
 
     def strain_matrix(self) -> sp.csr_matrix:
         return sp.csr_matrix(self._G)
