@@ -434,8 +434,9 @@ class DiscreteModel(Model):
         n = perm.size
 
         def band(c: Any) -> NDArray[np.float64]:
-            ab = np.zeros((lower + upper + 1, n))
-            ab[upper + c.row - c.col, c.col] = c.data
+            # LAPACK's zgbtrf layout: `lower` spare rows on top for the fill-in of pivoting
+            ab = np.zeros((2 * lower + upper + 1, n))
+            ab[lower + upper + c.row - c.col, c.col] = c.data
             return ab
 
         return {
@@ -463,34 +464,44 @@ class DiscreteModel(Model):
         """
         b = self._banded
         s2 = s * s
-        ab = b["A0"] + s2 * b["M"]
-        c = b["c0"] + s2 * b["cM"]
-        d = b["d0"] + s2 * b["dM"]
+        # on s = jω (or real s) s² is real and so is the whole system: real LAPACK, a
+        # quarter of the complex work
+        real = s2.imag == 0
+        sc: Any = s2.real if real else s2
+        gbtrf, gbtrs = (
+            (sla.lapack.dgbtrf, sla.lapack.dgbtrs)
+            if real
+            else (sla.lapack.zgbtrf, sla.lapack.zgbtrs)
+        )
+        ab = b["M"] * sc  # in LAPACK's layout, factorised in place
+        ab += b["A0"]
+        c = b["c0"] + sc * b["cM"]
+        d = b["d0"] + sc * b["dM"]
         perm, hub = b["perm"], b["m"]
-        lu = sla.lapack.zgbtrf(np.vstack([np.zeros((b["l_u"][0], ab.shape[1])), ab]), *b["l_u"])
+        lu = gbtrf(ab, *b["l_u"], overwrite_ab=1)
         if lu[2] != 0:  # exactly singular band (on a clamped-hub pole): the dense fallback
             full_m = b["A"] + s2 * b["Mfull"]
             x = spla.spsolve(full_m.tocsc(), b["rhs"])
             return np.asarray(x[hub:], dtype=complex)
 
-        def band_solve(rhs: NDArray[np.complex128]) -> NDArray[np.complex128]:
-            out, _ = sla.lapack.zgbtrs(lu[0], *b["l_u"], rhs, lu[1])
-            return np.asarray(out, dtype=complex)
+        def band_solve(rhs: NDArray[Any]) -> NDArray[Any]:
+            out, _ = gbtrs(lu[0], *b["l_u"], rhs, lu[1])
+            return np.asarray(out)
 
-        y = band_solve(c.astype(complex))
+        y = band_solve(c)
 
-        def arrow(rhs: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        def arrow(rhs: NDArray[Any]) -> NDArray[Any]:
             z = band_solve(rhs[perm])
             theta = (rhs[hub] - c @ z) / (d - c @ y)
-            x = np.zeros(rhs.size, dtype=complex)
+            x = np.zeros(rhs.size, dtype=z.dtype)
             x[perm] = z - y * theta
             x[hub] = theta
             return x
 
-        rhs = b["rhs"].astype(complex)
+        rhs = b["rhs"].astype(float if real else complex)
         x = arrow(rhs)
-        x = x + arrow(rhs - (b["A"] @ x + s2 * (b["Mfull"] @ x)))
-        return x[hub:]
+        x = x + arrow(rhs - (b["A"] @ x + sc * (b["Mfull"] @ x)))
+        return np.asarray(x[hub:], dtype=complex)
 
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
         """Solve of (K + s²M) q = e_θ per point, in square-root form, banded (:attr:`_banded`).
