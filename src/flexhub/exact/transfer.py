@@ -156,7 +156,8 @@ class ExactModel(Model):
 
     def _mu_huge(self, s: Array) -> tuple[Array, NDArray[np.bool_]]:
         """μ = −(s/ω_ref)², and where |λ| > 1e30 (there μ is set to 0, unused)."""
-        z = s / self._wref
+        with np.errstate(over="ignore", invalid="ignore"):  # |s| near 1e308, ω_ref < 1
+            z = s / self._wref
         huge = np.abs(z) > _HUGE_Z
         z = np.where(huge, 0.0, z)
         return -(z * z), huge
@@ -201,7 +202,8 @@ class ExactModel(Model):
 
     def _hub_angle_damped(self, sa: Array) -> Array:
         assert self._damping is not None
-        z = np.abs(sa) / self._wref
+        with np.errstate(over="ignore"):  # |s| near 1e308 and ω_ref < 1: huge, as it should be
+            z = np.abs(sa) / self._wref
         tiny, huge = z < 1e-100, z > 1e100
         mid = ~(tiny | huge)
         g = np.empty(sa.shape, dtype=complex)
@@ -221,7 +223,8 @@ class ExactModel(Model):
         if not sa.real.any():
             # all on s = jω (the common FRF case): real arithmetic, no complex masks
             w = np.abs(sa.imag)
-            lam = np.sqrt(w / self._wref)
+            with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
+                lam = np.sqrt(w / self._wref)
             if lam.max() <= 1e30 and w.min() > 0:
                 if lam.min() > SMALL_LAMBDA:
                     return self._hub_angle_axis(lam).astype(np.complex128)
@@ -303,7 +306,8 @@ class ExactModel(Model):
         shape = np.broadcast_shapes(sa.shape, xhat.shape)
         sb = np.broadcast_to(sa, shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
-        z = np.abs(sb) / self._wref
+        with np.errstate(over="ignore"):  # |s| near 1e308 and ω_ref < 1: huge
+            z = np.abs(sb) / self._wref
         tiny, huge = (z < 1e-100) & (sb != 0), z > 1e100
         # the fields are analytic at s = 0: below 1e-100 ω_ref they equal their value at
         # 1e-100 ω_ref (same direction) to 1e-100
@@ -494,8 +498,12 @@ class ExactModel(Model):
     ) -> Array:
         """|λ| > 10³⁰: the beam no longer moves; the frame turns with θ = 1/(I_hub s²)."""
         rhat = self._dims[0]
-        shat = np.asarray(s[pos] / self._wref, dtype=np.complex128)
-        th = inverse_square(shat) / self._dims[3]
+        with np.errstate(over="ignore", invalid="ignore"):
+            shat = np.asarray(s[pos] / self._wref, dtype=np.complex128)
+        # where s/ω_ref overflows, 1/ŝ² is below the smallest double: θ = 0
+        fin = np.isfinite(shat)
+        th = np.zeros(shat.shape, dtype=complex)
+        th[fin] = inverse_square(shat[fin]) / self._dims[3]
         interior = xs > 0
         if order == 0:
             return np.where(interior, -(rhat + xs) * th, 0.0)
