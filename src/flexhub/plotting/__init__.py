@@ -237,13 +237,15 @@ def save(fig: Any, path: str) -> None:
     ``tight_layout`` leaves a placeholder layout engine on the figure, and ``savefig`` draws a
     figure with any engine twice (once to lay it out); the layout is already done, so the
     placeholder goes and the figure is drawn once (the same pixels, a third less time).
+    PNG compression is zlib's fastest level.
     """
     import matplotlib.pyplot as plt
     from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
     if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
         fig.set_layout_engine(None)
-    fig.savefig(path, dpi=110)
+    # zlib level 1: a tenth of the paper's figure time goes to level 6, for 8 % smaller files
+    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
     plt.close(fig)
 
 
