@@ -116,12 +116,6 @@ class FiniteElementModel(DiscreteModel):
     def __repr__(self) -> str:
         return f"FiniteElementModel(n_elements={self.n_elements})"
 
-    def _dofs(self, e: int) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
-        """Global DOFs of element e (0-based) for its local (ȳ, ȳ', ȳ, ȳ'), and which exist."""
-        start = 2 * e - 1  # local DOF k of element e is global 1 + 2(e−1) + k
-        dofs = np.arange(start, start + 4)
-        return np.maximum(dofs, 0), dofs >= 1
-
     def _assemble(self) -> None:
         p = self.system
         E = self.n_elements
@@ -197,7 +191,8 @@ class FiniteElementModel(DiscreteModel):
             raise ValueError(f"unknown output kind {kind!r}")
         N = hermite(xi, h, order) * (p.bending_stiffness if order >= 2 else 1.0)
         out = np.zeros((x.size, 2 * E + 1))
-        for i in range(x.size):
-            dofs, live = self._dofs(int(e[i]))
-            out[i, dofs[live]] += N[i][live]
+        dofs = 2 * e[:, None] - 1 + np.arange(4)[None, :]  # (len(x), 4); ≤ 0: the clamped root
+        live = dofs >= 1
+        rows = np.broadcast_to(np.arange(x.size)[:, None], dofs.shape)
+        out[rows[live], dofs[live]] = N[live]  # each (row, DOF) once: no accumulation needed
         return out
