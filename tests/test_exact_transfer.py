@@ -68,6 +68,31 @@ def test_fields_match_mpmath(case, key):
     np.testing.assert_array_less(np.abs(got - want) / scale, 1e-10)
 
 
+def test_hub_angle_on_the_axis_matches_mpmath(case):
+    # s = jω only: the real route (product forms above λ = 1.5, the tip_series polynomials
+    # below), from ω = 1e-3 to 1e7 rad/s
+    _, model, _, pts, refs = case
+    on = [i for i, s in enumerate(pts) if s.real == 0]
+    got = model.hub_angle(np.array([pts[i] for i in on]))
+    want = np.array([refs[i]["theta"] for i in on])
+    assert np.all(got.imag == 0)
+    np.testing.assert_array_less(np.abs(got - want) / np.abs(want), 1e-10)
+
+
+def test_tip_series_agree_with_the_krylov_route():
+    # the polynomials in μ against the Krylov-series route they replace, on the whole series
+    # range (the mpmath check of the result is test_hub_angle_on_the_axis_matches_mpmath)
+    from flexhub.exact import functions
+
+    for dims in [HubBeam.paper().dimensionless, (2.0, 50.0, 3.0, 100.0), (0.0, 0.0, 0.0, 0.5)]:
+        c = functions.tip_series(dims)
+        mu = np.array([0.0, 0.3, 2.0, 1.5**4])
+        det, _, _, den = functions.small_tip(mu, dims)
+        got = c @ functions.powers(mu, c.shape[1])
+        np.testing.assert_allclose(got[0], det, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(got[1], den, rtol=1e-14, atol=1e-15 * np.abs(den).max())
+
+
 @pytest.mark.parametrize("key", ["deflection", "slope", "moment"])
 def test_fields_on_the_axis_match_mpmath(case, key):
     # s = jω only: the real-arithmetic route (closed-form coefficients above λ = 1.5, the

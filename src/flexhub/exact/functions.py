@@ -160,8 +160,12 @@ def small_tip(mu: Any, dims: tuple[Any, Any, Any, Any]) -> tuple[Any, Any, Any, 
     Den = −Ĥμ·det + r̂·N_D − N_C, so that Δ_c = −2 det, Δ_f = −2 μ Den′ and
     θ̄/ū = (L/EI) det / (μ Den′): the factor μ of the rigid-body mode is taken out exactly.
     """
+    return _tip(*krylov(mu), mu, dims)
+
+
+def _tip(f0: Any, f1: Any, f2: Any, f3: Any, mu: Any, dims: Any) -> tuple[Any, Any, Any, Any]:
+    """The body of :func:`small_tip` on given f_j: arrays, or truncated power series."""
     r, m, j, h = dims
-    f0, f1, f2, f3 = krylov(mu)
     m11 = mu * (f3 + m * f2)
     m12 = f0 + m * mu * f3
     m21 = f0 - j * mu * f1
@@ -173,6 +177,65 @@ def small_tip(mu: Any, dims: tuple[Any, Any, Any, Any]) -> tuple[Any, Any, Any, 
     nd = m11 * rhs2 - rhs1 * m21
     den = -h * det + r * nd - nc
     return det, nc, nd, den
+
+
+class _Series:
+    """A power series in μ, truncated after ``_NTERMS`` terms (exact up to that degree)."""
+
+    def __init__(self, c: Any) -> None:
+        self.c = np.zeros(_NTERMS)
+        c = np.asarray(c, dtype=float)[:_NTERMS]
+        self.c[: c.size] = c
+
+    @staticmethod
+    def _of(o: Any) -> NDArray[np.float64]:
+        return o.c if isinstance(o, _Series) else np.array([float(o)] + [0.0] * (_NTERMS - 1))
+
+    def __add__(self, o: Any) -> _Series:
+        return _Series(self.c + self._of(o))
+
+    __radd__ = __add__
+
+    def __sub__(self, o: Any) -> _Series:
+        return _Series(self.c - self._of(o))
+
+    def __rsub__(self, o: Any) -> _Series:
+        return _Series(self._of(o) - self.c)
+
+    def __neg__(self) -> _Series:
+        return _Series(-self.c)
+
+    def __mul__(self, o: Any) -> _Series:
+        if isinstance(o, _Series):
+            return _Series(np.convolve(self.c, o.c)[:_NTERMS])
+        return _Series(self.c * float(o))
+
+    __rmul__ = __mul__
+
+
+def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
+    """Taylor coefficients in μ of :func:`small_tip`'s det and Den′, shape (2, 10).
+
+    The same formulas as :func:`small_tip`, applied to the power series of f_0 … f_3 (exact
+    to degree 9, where the next term is below 1e-35 of the first at |μ| ≤ 1.5⁴). With them
+    θ̄/ū on the series range is a ratio of two polynomials in μ: one table of powers and a
+    (2 × 10) matrix product a point instead of the four Krylov series and the 2×2 algebra.
+    """
+    f0, f1, f2, f3 = (_Series(_COEF[j]) for j in range(4))
+    det, _, _, den = _tip(f0, f1, f2, f3, _Series([0.0, 1.0]), dims)
+    return np.array([det.c, den.c])
+
+
+def powers(mu: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """``μ⁰ … μⁿ⁻¹`` as rows, shape (n, μ.size)."""
+    flat = np.asarray(mu, dtype=float).reshape(-1)
+    pw = np.empty((n, flat.size))
+    pw[0] = 1.0
+    if n > 1:
+        pw[1] = flat
+    for k in range(2, n):
+        np.multiply(pw[k - 1], flat, out=pw[k])
+    return pw
 
 
 def characteristic_real(

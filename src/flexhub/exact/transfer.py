@@ -82,7 +82,9 @@ from .functions import (
     hub_ratio_real,
     krylov,
     krylov_with_h,
+    powers,
     small_tip,
+    tip_series,
 )
 from .modes import clamped_modes, count_below, modal_data, mode_shapes, natural_lambdas
 
@@ -146,6 +148,7 @@ class ExactModel(Model):
         self._damping = Damping(sysm) if sysm.is_damped else None
         self._lambda_cache: dict[tuple[int, str], NDArray[np.float64]] = {}
         self._pole_cache: dict[tuple[int, str], tuple[CArray, Certificate]] = {}
+        self._tip_series: NDArray[np.float64] | None = None  # tip_series(dims), on first use
 
     @property
     def name(self) -> str:
@@ -173,11 +176,15 @@ class ExactModel(Model):
         """θ̄/ū on s = jω for λ ≤ 1.5 (ω = |Im s| > 0), in real arithmetic: μ = λ⁴ is real.
 
         The series route of :meth:`_hub_angle_flat` (``det/(μ Den′)``) without the complex
-        numbers it does not need there; below μ = 1e-200 the rigid double pole −1/(J ω²).
+        numbers it does not need there, with det and Den′ as polynomials in μ
+        (:func:`tip_series`, formed once per model); below μ = 1e-200 the rigid double pole
+        −1/(J ω²).
         """
         z = w / self._wref
         mu = z * z
-        det, _, _, den = small_tip(mu, self._dims)
+        if self._tip_series is None:
+            self._tip_series = tip_series(self._dims)
+        det, den = self._tip_series @ powers(mu, self._tip_series.shape[1])
         out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             np.divide((self._L / self._EI) * det, mu * den, out=out, where=den != 0)
