@@ -28,6 +28,7 @@ clamped-hub frequencies and its poles the free-hub ones.
 
 from __future__ import annotations
 
+import functools
 from math import factorial
 from typing import Any
 
@@ -226,6 +227,13 @@ def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
     return np.array([det.c, den.c])
 
 
+@functools.lru_cache(maxsize=64)
+def _tip_series_lists(dims: tuple[float, float, float, float]) -> tuple[list[float], list[float]]:
+    """:func:`tip_series` as two lists of Python floats, remembered per system."""
+    det, den = tip_series(dims)
+    return det.tolist(), den.tolist()
+
+
 def powers(mu: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """``μ⁰ … μⁿ⁻¹`` as rows, shape (n, μ.size)."""
     flat = np.asarray(mu, dtype=float).reshape(-1)
@@ -391,24 +399,30 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     """
     lam = np.asarray(lam, dtype=float)
     small = lam <= SMALL_LAMBDA
-    anysmall = bool(small.any())
-    big = np.where(small, 2.0 * SMALL_LAMBDA, lam) if anysmall else lam
     one = _df_real if hub == "free" else _dc_real
-    out: NDArray[np.float64] = one(big, _real_terms(big), *dims)
-    if anysmall:
-        out = np.array(np.broadcast_to(out, lam.shape))
-        idx = np.flatnonzero(small.reshape(-1))
+    if not small.any():
+        out: NDArray[np.float64] = one(lam, _real_terms(lam), *dims)
+        return out
+    scalar = all(isinstance(v, float | int) for v in dims)
+    idx = np.flatnonzero(small.reshape(-1))
+    if scalar and idx.size <= 4:
+        # the one or two low roots a refinement step carries: Horner on Python floats
+        # with the Taylor coefficients of det and Den′ (tip_series), a few microseconds
+        if idx.size == lam.size:
+            out = np.empty(lam.shape)
+        else:
+            big = np.where(small, 2.0 * SMALL_LAMBDA, lam)
+            out = one(big, _real_terms(big), *dims)
         flat = out.reshape(-1)
-        if idx.size <= 4 and not any(np.ndim(v) for v in dims):
-            # the one or two low roots a refinement step carries: Python floats are faster
-            for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
-                r, m, j, h = (float(v) for v in dims)
-                det, _, _, den = small_tip(x**4, (r, m, j, h))
-                flat[i] = -2.0 * (den if hub == "free" else det)
-            return out
-        ra, ma, ja, ha = (np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v for v in dims)
-        det, _, _, den = small_tip(lam[small] ** 4, (ra, ma, ja, ha))
-        out[small] = -2.0 * (den if hub == "free" else det)
+        coef = _tip_series_lists(tuple(float(v) for v in dims))[0 if hub == "clamped" else 1]
+        for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
+            flat[i] = -2.0 * _horner_scalar(coef, x**4)
+        return out
+    big = np.where(small, 2.0 * SMALL_LAMBDA, lam)
+    out = np.array(np.broadcast_to(one(big, _real_terms(big), *dims), lam.shape))
+    ra, ma, ja, ha = (np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v for v in dims)
+    det, _, _, den = small_tip(lam[small] ** 4, (ra, ma, ja, ha))
+    out[small] = -2.0 * (den if hub == "free" else det)
     return out
 
 

@@ -80,7 +80,15 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     hi = (n + 2) * np.pi
     while (top := int(count_below(dims, np.array([hi]), hub)[0])) < n:
         hi *= 1.5
-    grid = np.linspace(0.0, hi, int(np.ceil(hi / _CELL)) + 1)
+    # cells of π/16 below 8π, where the low modes curve the most over a cell (their brackets
+    # then close in fewer steps), and of _CELL above
+    fine = min(8 * np.pi, hi)
+    grid = np.concatenate(
+        [
+            np.linspace(0.0, fine, 129)[:-1],
+            np.linspace(fine, hi, int(np.ceil((hi - fine) / _CELL)) + 1),
+        ]
+    )
     g = _char(dims, grid, hub)
     sg = np.sign(g)
     cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)

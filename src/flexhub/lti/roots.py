@@ -336,35 +336,40 @@ def refine_brackets(
         return f(x, act) if indexed else f(x)
 
     flo, fup = (ev(lo), ev(up)) if values is None else (np.array(v, dtype=float) for v in values)
-    side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last (−1 lo, +1 up)
+    side = np.zeros(lo.shape)  # which end moved last (−1 lo, +1 up, 0 neither yet)
     width = up - lo
+    # Written with as few array operations a step as it can be: at a hundred roots each one
+    # costs more than the arithmetic.
     for it in range(200):
         with np.errstate(divide="ignore", invalid="ignore"):
             c = (lo * fup - up * flo) / (fup - flo)
         # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
-        # that the last steps close the bracket instead of stalling at one end
+        # that the last steps close the bracket instead of stalling at one end; fmax takes
+        # lo + tiny for a NaN (0/0)
         tiny = 2.0 * np.spacing(up)
-        mid = 0.5 * (lo + up)
-        c = np.minimum(np.maximum(np.where(np.isfinite(c), c, mid), lo + tiny), up - tiny)
-        bad = up - lo <= 2.0 * tiny
+        inner_lo, inner_up = lo + tiny, up - tiny
+        c = np.fmin(np.fmax(c, inner_lo), inner_up)
+        bad = inner_lo >= inner_up  # within 4 ulps: bisect
         if it % 3 == 2:
             bad |= up - lo > 0.5 * width
             width = up - lo
-        c = np.where(bad, mid, c)
+        if bad.any():
+            c = np.where(bad, 0.5 * (lo + up), c)
         fc = ev(c)
-        hit = fc == 0
-        left = ((fc > 0) == (flo > 0)) & ~hit  # root in (c, up]
+        left = fc * flo > 0  # the root is in (c, up]; f(c) = 0 moves up, closing on c
         # Anderson–Björck: when the same end moves twice running, scale the stale end's value
         # by 1 − f(c)/f(moved end), or halve it (Illinois) where that factor is not positive
-        with np.errstate(divide="ignore", invalid="ignore"):
-            g = 1.0 - fc / np.where(left, flo, fup)
-        g = np.where(g > 0, g, 0.5)
-        stale = side == np.where(left, -1, 1)
-        fup = np.where(left & stale, g * fup, fup)
-        flo = np.where(~left & ~hit & stale, g * flo, flo)
-        lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
-        up, fup = np.where(~left | hit, c, up), np.where(~left | hit, fc, fup)
-        side = np.where(left, -1, 1).astype(np.int8)
+        move = np.where(left, -1.0, 1.0)
+        stale = side == move
+        if stale.any():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                g = 1.0 - fc / np.where(left, flo, fup)
+            g = np.where((g > 0) & stale, g, np.where(stale, 0.5, 1.0))
+            fup = np.where(left, g * fup, fup)
+            flo = np.where(left, flo, g * flo)
+        lo, flo = np.where(left, c, lo), np.where(left, fc, flo)
+        up, fup = np.where(left, up, c), np.where(left, fup, fc)
+        side = move
         done = up - lo <= 2.0 * np.spacing(up)
         if done.any():
             out[act[done]] = 0.5 * (lo[done] + up[done])
