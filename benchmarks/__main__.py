@@ -119,7 +119,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
     exact = ExactModel(system)
-    from flexhub.exact.functions import characteristic_real
+    from flexhub.exact.functions import characteristic_one, characteristic_real
 
     out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}}
     for n in sizes["modes"]:
@@ -131,6 +131,10 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
         out["floor_seconds"][str(n)] = timeit(
             lambda lam=lam: characteristic_real(lam, *system.dimensionless), repeat
+        )
+        # and the leaner floor: the one function the roots are refined on, alone
+        out.setdefault("one_function_seconds", {})[str(n)] = timeit(
+            lambda lam=lam: characteristic_one(lam, system.dimensionless, "free"), repeat
         )
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)
@@ -344,7 +348,7 @@ FULL = {
     "fe_elements": 3000,
     "frf_points": 2000,
     "frf_big": 1_000_000,
-    "modes": [100, 1000, 10000],
+    "modes": [100, 1000, 10000, 100000],
     "fem_modes": 100,
     "fem_elements": [100, 200, 400, 600, 2000, 5000],
     "am": [20, 100, 200],
@@ -407,9 +411,11 @@ def markdown(res: dict[str, Any]) -> str:
     mo = res["modes"]
     for n, t in mo["exact_seconds"].items():
         fl = mo["floor_seconds"][n]
+        one = mo["one_function_seconds"][n]
         lines.append(
-            f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms (floor: the "
-            f"characteristic functions at {n} points once, {1e3 * fl:.2f} ms) | | "
+            f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms (floor: the four "
+            f"characteristic functions the count needs at {n} points once, {1e3 * fl:.2f} ms; "
+            f"the one function refined on, alone, {1e3 * one:.2f} ms: {t / one:.3g}×) | | "
             f"{t / fl:.3g}× floor |"
         )
     for row in mo["fem"]:
