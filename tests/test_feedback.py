@@ -142,6 +142,28 @@ def test_property_negative_kd_reports_the_rhp_poles_it_found(system, kp, kd):
     assert not st_.stable and not st_.tail_proven
 
 
+def test_two_close_real_poles_on_a_light_hub_are_found_and_certified():
+    # hypothesis found it: PD(76, −30) on a light hub has two real right-half-plane poles
+    # 0.5 % apart (7.444 and 7.483 rad/s) that no guess comes near and that one cell of the
+    # coarse real-axis scan holds together (no sign change); the finer scan finds both
+    system = HubBeam(
+        hub_inertia=0.25,
+        hub_radius=1.5,
+        length=3.0,
+        linear_density=9.0,
+        youngs_modulus=185896667.0,
+        area_moment=1e-10,
+    )
+    loop = ExactModel(system).closed_loop(PD(76.0, -30.0))
+    st_ = loop.stability()
+    real = np.sort(st_.poles[(st_.poles.imag == 0) & (st_.poles.real > 1.0)].real)
+    near = real[(real > 7.0) & (real < 8.0)]
+    assert near.size == 2 and near[1] - near[0] > 0.03
+    for p in near:
+        ref = closed_loop_pole_mp(system, complex(p), [1], [[76.0], [-30.0]], PD_CHANNELS)
+        assert abs(p - ref) <= 1e-10 * abs(ref)
+
+
 def _right_count(loop, cert):
     """Argument-principle count on {Re s > x0, |s| < R}, x0 half the least positive Re."""
     p, r = cert.poles, cert.radius

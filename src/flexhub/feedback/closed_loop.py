@@ -613,13 +613,16 @@ class ExactClosedLoop(ClosedLoop):
         for attempt in range(3):
             if attempt:
                 attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
-            if attempt == 1:
-                # a real pole no guess comes near: scan the real axis out past the candidates
+            if attempt:
+                # a real pole no guess comes near: scan the real axis out past the candidates,
+                # ten times finer the second time (two real poles in one cell of the scan
+                # show no sign change: PD(76, −30) on a light hub has two 0.5 % apart)
                 reach = 2.0 * float(np.max(np.abs(np.concatenate(attempts))))
+                points = 4001 if attempt == 1 else 40001
                 attempts.append(
-                    real_axis_scan(self.log_characteristic, 1e-6 * self._scale, reach).astype(
-                        complex
-                    )
+                    real_axis_scan(
+                        self.log_characteristic, 1e-6 * self._scale, reach, points
+                    ).astype(complex)
                 )
             roots = self._polish(np.concatenate(attempts))
             try:
