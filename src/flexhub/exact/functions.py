@@ -234,16 +234,26 @@ def _tip_series_lists(dims: tuple[float, float, float, float]) -> tuple[list[flo
     return det.tolist(), den.tolist()
 
 
-def powers(mu: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-    """``μ⁰ … μⁿ⁻¹`` as rows, shape (n, μ.size)."""
-    flat = np.asarray(mu, dtype=float).reshape(-1)
-    pw = np.empty((n, flat.size))
+def powers(mu: NDArray[Any], n: int) -> NDArray[Any]:
+    """``μ⁰ … μⁿ⁻¹`` as rows, shape (n, μ.size); float or complex as μ is."""
+    flat = np.asarray(mu)
+    flat = flat.astype(complex if np.iscomplexobj(flat) else float).reshape(-1)
+    pw = np.empty((n, flat.size), dtype=flat.dtype)
     pw[0] = 1.0
     if n > 1:
         pw[1] = flat
     for k in range(2, n):
         np.multiply(pw[k - 1], flat, out=pw[k])
     return pw
+
+
+def real_matmul(c: NDArray[np.float64], pw: NDArray[Any]) -> NDArray[Any]:
+    """``c @ pw`` for real c, on the real and imaginary parts of a complex pw alike (so that
+    conjugate columns give conjugate results bit for bit)."""
+    if pw.dtype == np.complex128:
+        out: NDArray[Any] = (c @ pw.view(np.float64)).view(np.complex128)
+        return out
+    return c @ pw
 
 
 def characteristic_real(

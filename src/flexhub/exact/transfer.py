@@ -83,6 +83,7 @@ from .functions import (
     krylov,
     krylov_with_h,
     powers,
+    real_matmul,
     small_tip,
     tip_series,
 )
@@ -250,7 +251,9 @@ class ExactModel(Model):
         large &= ~axis
         if small.any():
             m = mu[small]
-            det, _, _, den = small_tip(m, self._dims)
+            if self._tip_series is None:
+                self._tip_series = tip_series(self._dims)
+            det, den = real_matmul(self._tip_series, powers(m, self._tip_series.shape[1]))
             tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
             with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
                 ratio = _safe_ratio(scale * det, m * den)
