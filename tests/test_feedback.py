@@ -142,25 +142,35 @@ def test_property_negative_kd_reports_the_rhp_poles_it_found(system, kp, kd):
     assert not st_.stable and not st_.tail_proven
 
 
-def test_two_close_real_poles_on_a_light_hub_are_found_and_certified():
-    # hypothesis found it: PD(76, −30) on a light hub has two real right-half-plane poles
-    # 0.5 % apart (7.444 and 7.483 rad/s) that no guess comes near and that one cell of the
-    # coarse real-axis scan holds together (no sign change); the finer scan finds both
+@pytest.mark.parametrize(
+    ("hub", "length", "young", "tip", "gains", "band"),
+    [
+        (0.25, 3.0, 185896667.0, 0.0, (76.0, -30.0), (7.0, 8.0)),
+        (0.01, 2.0, 186683625.0, 2.0, (35.0, -22.0), (5.0, 5.2)),
+    ],
+)
+def test_two_close_real_poles_on_a_light_hub_are_found_and_certified(
+    hub, length, young, tip, gains, band
+):
+    # hypothesis found both: a PD with negative kd on a light hub has two real right-half-plane
+    # poles close together (0.5 % and 0.06 % apart) that no guess comes near and that one
+    # cell of the real-axis scan holds together (no sign change); the finer scan, and the
+    # scan around every real pole found, find both
     system = HubBeam(
-        hub_inertia=0.25,
+        hub_inertia=hub,
         hub_radius=1.5,
-        length=3.0,
+        length=length,
         linear_density=9.0,
-        youngs_modulus=185896667.0,
+        youngs_modulus=young,
         area_moment=1e-10,
+        tip_mass=tip,
     )
-    loop = ExactModel(system).closed_loop(PD(76.0, -30.0))
-    st_ = loop.stability()
+    st_ = ExactModel(system).closed_loop(PD(*gains)).stability()
     real = np.sort(st_.poles[(st_.poles.imag == 0) & (st_.poles.real > 1.0)].real)
-    near = real[(real > 7.0) & (real < 8.0)]
-    assert near.size == 2 and near[1] - near[0] > 0.03
+    near = real[(real > band[0]) & (real < band[1])]
+    assert near.size == 2
     for p in near:
-        ref = closed_loop_pole_mp(system, complex(p), [1], [[76.0], [-30.0]], PD_CHANNELS)
+        ref = closed_loop_pole_mp(system, complex(p), [1], [[gains[0]], [gains[1]]], PD_CHANNELS)
         assert abs(p - ref) <= 1e-10 * abs(ref)
 
 

@@ -610,21 +610,24 @@ class ExactClosedLoop(ClosedLoop):
         cands = np.concatenate([open_loop, self._rigid_guesses(), self.controller.poles()])
         attempts = [cands]
         last_err = ""
+        roots = np.zeros(0, dtype=complex)
         for attempt in range(3):
             if attempt:
                 attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
-            if attempt:
                 # a real pole no guess comes near: scan the real axis out past the candidates,
-                # ten times finer the second time (two real poles in one cell of the scan
-                # show no sign change: PD(76, −30) on a light hub has two 0.5 % apart)
+                # ten times finer the second time; and, the second time, finely around every
+                # real pole found so far, whose partner may share a cell of the wide scan (two
+                # real poles there show no sign change: PD(76, −30) on a light hub has a pair
+                # 0.5 % apart, PD(35, −22) on a lighter one a pair 0.06 % apart)
+                lf = self.log_characteristic
                 reach = 2.0 * float(np.max(np.abs(np.concatenate(attempts))))
                 points = 4001 if attempt == 1 else 40001
-                attempts.append(
-                    real_axis_scan(
-                        self.log_characteristic, 1e-6 * self._scale, reach, points
-                    ).astype(complex)
-                )
-            roots = self._polish(np.concatenate(attempts))
+                attempts.append(real_axis_scan(lf, 1e-6 * self._scale, reach, points))
+                if attempt == 2:
+                    for r in np.unique(np.abs(roots[roots.imag == 0].real)):
+                        if r > 0:
+                            attempts.append(real_axis_scan(lf, 0.95 * r, 1.05 * r, 2001))
+            roots = self._polish(np.concatenate(attempts).astype(complex))
             try:
                 inside, (radius, count) = self._check(roots, n, m0)
             except CertificationError as err:
