@@ -174,6 +174,27 @@ def test_two_close_real_poles_on_a_light_hub_are_found_and_certified(
         assert abs(p - ref) <= 1e-10 * abs(ref)
 
 
+def test_a_pole_the_modal_guesses_miss_is_found_from_the_fe_guesses():
+    # hypothesis found it: PD(35, −22) on I_hub = 0.01 has a pair 2e-4 off the real axis
+    # near 5.07 rad/s that the loop closed on exact modes does not have; the last retry adds
+    # the loop closed on finite elements as guesses, and the certificate then holds
+    system = HubBeam(
+        hub_inertia=0.01,
+        hub_radius=1.5,
+        length=4.0,
+        linear_density=9.0,
+        youngs_modulus=186683647.0,
+        area_moment=1e-10,
+    )
+    loop = ExactModel(system).closed_loop(PD(35.0, -22.0))
+    assert not np.any(np.abs(loop._modal_guesses(60) - 5.07) < 0.5)
+    poles = loop.stability().poles
+    near = poles[np.abs(poles - 5.07) < 0.01]
+    assert near.size == 1 and 0 < near[0].imag < 1e-3
+    ref = closed_loop_pole_mp(system, complex(near[0]), [1], [[35.0], [-22.0]], PD_CHANNELS)
+    assert abs(near[0] - ref) <= 1e-10 * abs(ref)
+
+
 def _right_count(loop, cert):
     """Argument-principle count on {Re s > x0, |s| < R}, x0 half the least positive Re."""
     p, r = cert.poles, cert.radius

@@ -70,6 +70,7 @@ from ..lti.roots import (
     count_zeros,
     polish,
     real_axis_scan,
+    unique,
 )
 from ..lti.time_response import (
     TimeResponse,
@@ -542,8 +543,22 @@ class ExactClosedLoop(ClosedLoop):
             mm = self.model.modal_model(n, damping=0.0)
         return MatrixClosedLoop(mm, self.controller, self.sensors, self.channels)._eigenvalues
 
+    def _fe_guesses(self, n: int) -> CArray:
+        """Eigenvalues of the loop closed on a finite-element model sized for ``n`` modes."""
+        from ..approx.finite_elements import FiniteElementModel
+
+        fe = FiniteElementModel(self.model.system, int(min(max(20, 2 * n), 200)))
+        return MatrixClosedLoop(fe, self.controller, self.sensors, self.channels)._eigenvalues
+
     def _polish(self, guesses: CArray) -> CArray:
         return polish(self.log_characteristic, guesses, self._scale)
+
+    @staticmethod
+    def _merge(roots: CArray, scanned: list[NDArray[np.float64]]) -> CArray:
+        """``roots`` with the scanned real ones added, duplicates merged."""
+        if not scanned:
+            return roots
+        return unique(np.concatenate([roots, *(r.astype(complex) for r in scanned)]))
 
     @property
     def _scale(self) -> float:
@@ -609,25 +624,36 @@ class ExactClosedLoop(ClosedLoop):
         open_loop = ex.poles(min(n + extra, self._available()), family="coupled")
         cands = np.concatenate([open_loop, self._rigid_guesses(), self.controller.poles()])
         attempts = [cands]
+        # real poles from sign scans, already bisected to the last bit: not polished again
+        # (a secant step from one of two close real poles can land on the other)
+        scanned: list[NDArray[np.float64]] = []
         last_err = ""
-        roots = np.zeros(0, dtype=complex)
         for attempt in range(3):
             if attempt:
                 attempts.append(self._modal_guesses(n + extra * (2 * attempt)))
+            if attempt == 2:
+                # another discretisation: a pole the modal truncation misses (PD(35, −22) on
+                # I_hub = 0.01: a pair 2e-4 off the real axis near 5.07 rad/s) is there
+                attempts.append(self._fe_guesses(n + extra))
+            if attempt:
                 # a real pole no guess comes near: scan the real axis out past the candidates,
                 # ten times finer the second time; and, the second time, finely around every
                 # real pole found so far, whose partner may share a cell of the wide scan (two
                 # real poles there show no sign change: PD(76, −30) on a light hub has a pair
-                # 0.5 % apart, PD(35, −22) on a lighter one a pair 0.06 % apart)
-                lf = self.log_characteristic
+                # 0.5 % apart, PD(35, −22) on a lighter one pairs 0.06 % and 0.03 % apart)
                 reach = 2.0 * float(np.max(np.abs(np.concatenate(attempts))))
                 points = 4001 if attempt == 1 else 40001
-                attempts.append(real_axis_scan(lf, 1e-6 * self._scale, reach, points))
-                if attempt == 2:
-                    for r in np.unique(np.abs(roots[roots.imag == 0].real)):
-                        if r > 0:
-                            attempts.append(real_axis_scan(lf, 0.95 * r, 1.05 * r, 2001))
-            roots = self._polish(np.concatenate(attempts).astype(complex))
+                scanned.append(
+                    real_axis_scan(self.log_characteristic, 1e-6 * self._scale, reach, points)
+                )
+            roots = self._merge(self._polish(np.concatenate(attempts)), scanned)
+            if attempt == 2:
+                for r in np.unique(np.abs(roots[roots.imag == 0].real)):
+                    if r > 0:
+                        scanned.append(
+                            real_axis_scan(self.log_characteristic, 0.95 * r, 1.05 * r, 2001)
+                        )
+                roots = self._merge(roots, scanned)
             try:
                 inside, (radius, count) = self._check(roots, n, m0)
             except CertificationError as err:

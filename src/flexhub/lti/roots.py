@@ -356,18 +356,21 @@ def refine_brackets(
         if bad.any():
             c = np.where(bad, 0.5 * (lo + up), c)
         fc = ev(c)
-        left = fc * flo > 0  # the root is in (c, up]; f(c) = 0 moves up, closing on c
+        # the root is in (c, up] (signs compared, not multiplied: the f of the margins is
+        # unbounded, and a product overflows or is inf·0); f(c) = 0 closes the bracket on c
+        hit = fc == 0
+        left = ((fc > 0) == (flo > 0)) & ~hit
         # Anderson–Björck: when the same end moves twice running, scale the stale end's value
         # by 1 − f(c)/f(moved end), or halve it (Illinois) where that factor is not positive
         move = np.where(left, -1.0, 1.0)
-        stale = side == move
+        stale = (side == move) & ~hit
         if stale.any():
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 g = 1.0 - fc / np.where(left, flo, fup)
-            g = np.where((g > 0) & stale, g, np.where(stale, 0.5, 1.0))
-            fup = np.where(left, g * fup, fup)
-            flo = np.where(left, flo, g * flo)
-        lo, flo = np.where(left, c, lo), np.where(left, fc, flo)
+                g = np.where(stale & (g > 0) & np.isfinite(g), g, np.where(stale, 0.5, 1.0))
+                fup = np.where(left, g * fup, fup)
+                flo = np.where(left, flo, g * flo)
+        lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
         up, fup = np.where(left, up, c), np.where(left, fup, fc)
         side = move
         done = up - lo <= 2.0 * np.spacing(up)
