@@ -229,3 +229,29 @@ def test_work_size_limits_are_refused_up_front():
         ExactModel().state_space(n_modes=10**6)
     with pytest.raises(ValueError, match="round"):
         FiniteElementModel(HubBeam.paper(), 10**6)
+
+
+def test_staging_clean_up_survives_an_interrupt_inside_it(tmp_path, monkeypatch):
+    # a signal that tripped just before the clean-up raises inside rmtree: the folder must
+    # still go, and the interrupt come out afterwards
+    import shutil
+
+    from flexhub.report import files
+
+    stage = tmp_path / ".rep.stage"
+    (stage / "sub").mkdir(parents=True)
+    (stage / "sub" / "a.png").write_bytes(b"x")
+    real_rmtree = shutil.rmtree
+    calls = []
+
+    def interrupted_once(path, ignore_errors=False):
+        calls.append(path)
+        if len(calls) == 1:
+            (stage / "sub" / "a.png").unlink()  # part of the work done, then the signal
+            raise KeyboardInterrupt
+        real_rmtree(path, ignore_errors=ignore_errors)
+
+    monkeypatch.setattr(files.shutil, "rmtree", interrupted_once)
+    with pytest.raises(KeyboardInterrupt):
+        files._remove(stage)
+    assert len(calls) == 2 and not stage.exists()

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..approx.finite_elements import FiniteElementModel
 from ..exact.transfer import ExactModel
 from ..lti.blas import small_dense
 from ..lti.frequency_response import FrequencyResponse
@@ -545,8 +546,6 @@ class ExactClosedLoop(ClosedLoop):
 
     def _fe_guesses(self, n: int) -> CArray:
         """Eigenvalues of the loop closed on a finite-element model sized for ``n`` modes."""
-        from ..approx.finite_elements import FiniteElementModel
-
         fe = FiniteElementModel(self.model.system, int(min(max(20, 2 * n), 200)))
         return MatrixClosedLoop(fe, self.controller, self.sensors, self.channels)._eigenvalues
 

@@ -167,8 +167,7 @@ def publish_folder(
                 os.rename(stage, real)
                 stage = old  # removed below
     finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)
+        _remove(stage)
     return real, value
 
 
@@ -181,8 +180,29 @@ def _publish_in_place(real: Path, write: Callable[[Path], Any]) -> Any:
             for f in sorted(stage.iterdir()):
                 os.replace(f, real / f.name)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        _remove(stage)
     return value
+
+
+def _remove(path: Path) -> None:
+    """Remove a staging folder completely, even if a signal lands meanwhile.
+
+    Blocking the signals is not enough: one that arrived just before has already tripped
+    Python's flag, and its handler raises at the next bytecode, which may be inside
+    ``rmtree`` (that left the old report, moved aside by the swap, behind). The interrupt is
+    held until the folder is gone, then raised.
+    """
+    pending: BaseException | None = None
+    while True:
+        try:
+            with _signals_blocked():
+                if path.exists():
+                    shutil.rmtree(path, ignore_errors=True)
+            break
+        except KeyboardInterrupt as exc:
+            pending = exc
+    if pending is not None:
+        raise pending
 
 
 def _umask() -> int:
