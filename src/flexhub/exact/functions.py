@@ -95,18 +95,7 @@ def _series(mu: NDArray[Any], rows: int, first: int = 0) -> tuple[NDArray[Any], 
     if not (mu.size and mu.dtype in (np.float64, np.complex128)):
         return tuple(_horner(_ALL[j], mu) for j in range(first, rows))
     nt = _series_terms(mu)
-    flat = mu.reshape(-1)
-    pw = np.empty((nt, flat.size), dtype=flat.dtype)
-    pw[0] = 1.0
-    if nt > 1:
-        pw[1] = flat
-    for k in range(2, nt):
-        np.multiply(pw[k - 1], flat, out=pw[k])
-    coef = _ALL[first:rows, :nt]
-    if flat.dtype == np.complex128:
-        f = (coef @ pw.view(np.float64)).view(np.complex128)
-    else:
-        f = coef @ pw
+    f = real_matmul(_ALL[first:rows, :nt], powers(mu, nt))
     return tuple(row.reshape(mu.shape) for row in f)
 
 
