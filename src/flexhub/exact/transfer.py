@@ -373,10 +373,19 @@ class ExactModel(Model):
         self, sf: Array, inv: NDArray[np.intp], xb: NDArray[np.float64], order: int
     ) -> Array:
         """:meth:`_fields` on flat points: frequency ``sf[inv[k]]`` at position ``xb[k]``."""
-        mu, huge = self._mu_huge(sf)
-        small = np.abs(mu) <= SMALL_LAMBDA**4
-        large = ~(small | huge)
         axis = not sf.real.any()
+        mu: NDArray[Any]
+        if axis:  # μ = (ω/ω_ref)², real
+            with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: huge
+                z = np.abs(sf.imag) / self._wref
+            huge = z > _HUGE_Z
+            mu = np.where(huge, 0.0, z)
+            mu *= mu
+            small = mu <= SMALL_LAMBDA**4
+        else:
+            mu, huge = self._mu_huge(sf)
+            small = np.abs(mu) <= SMALL_LAMBDA**4
+        large = ~(small | huge)
         steps: list[tuple[NDArray[np.bool_], Callable[..., NDArray[Any]]]]
         if axis:
             # all on s = jω: μ is real and so are the fields; real arithmetic throughout
@@ -388,6 +397,10 @@ class ExactModel(Model):
         for mask, fn in steps:
             if not mask.any():
                 continue
+            if mask.all():  # one regime for every frequency (most blocks): no bookkeeping
+                val = fn(sf, mu, inv, xb, order)
+                out = val.real if axis else val
+                break
             idx = np.flatnonzero(mask)
             sel = mask[inv]
             # position of each selected point's frequency within idx
