@@ -79,18 +79,23 @@ def test_hub_angle_on_the_axis_matches_mpmath(case):
     np.testing.assert_array_less(np.abs(got - want) / np.abs(want), 1e-10)
 
 
-def test_tip_series_agree_with_the_krylov_route():
-    # the polynomials in μ against the Krylov-series route they replace, on the whole series
-    # range (the mpmath check of the result is test_hub_angle_on_the_axis_matches_mpmath)
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_tip_series_polynomials_give_the_mpmath_hub_angle(name):
+    # θ̄/ū = (L/EI) det/(μ Den′) from the Taylor coefficients alone, against the mpmath BVP,
+    # over the series range |λ| ≤ 1.5: on s = jω, on the real axis and off both
     from flexhub.exact import functions
 
-    for dims in [HubBeam.paper().dimensionless, (2.0, 50.0, 3.0, 100.0), (0.0, 0.0, 0.0, 0.5)]:
-        c = functions.tip_series(dims)
-        mu = np.array([0.0, 0.3, 2.0, 1.5**4])
-        det, _, _, den = functions.small_tip(mu, dims)
-        got = c @ functions.powers(mu, c.shape[1])
-        np.testing.assert_allclose(got[0], det, rtol=1e-14, atol=1e-15)
-        np.testing.assert_allclose(got[1], den, rtol=1e-14, atol=1e-15 * np.abs(den).max())
+    system = SYSTEMS[name]
+    c = functions.tip_series(system.dimensionless)
+    wr, scale = system.frequency_scale, system.length / system.bending_stiffness
+    for lam in (0.3, 0.9, 1.1, 1.45):
+        for ang in (np.pi / 2, 0.0, 0.7, 2.2):
+            s = wr * lam**2 * np.exp(1j * ang)
+            mu = np.array([-((s / wr) ** 2)])
+            det, den = functions.real_matmul(c, functions.powers(mu, c.shape[1]))
+            got = scale * det[0] / (mu[0] * den[0])
+            want = reference(system, s)["theta"]
+            assert abs(got - want) <= 1e-12 * abs(want), (name, lam, ang)
 
 
 @pytest.mark.parametrize("key", ["deflection", "slope", "moment"])

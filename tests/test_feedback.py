@@ -142,6 +142,25 @@ def test_property_negative_kd_reports_the_rhp_poles_it_found(system, kp, kd):
     assert not st_.stable and not st_.tail_proven
 
 
+def _light_hub(hub, length, young, tip=0.0):
+    """The light-hub systems hypothesis found (seed-like beam, I_hub from 0.01 to 0.25)."""
+    return HubBeam(
+        hub_inertia=hub,
+        hub_radius=1.5,
+        length=length,
+        linear_density=9.0,
+        youngs_modulus=young,
+        area_moment=1e-10,
+        tip_mass=tip,
+    )
+
+
+def _assert_pd_pole_is_exact(system, pole, gains):
+    """``pole`` is a root of the mpmath closed-loop determinant under PD(*gains), to 1e-10."""
+    ref = closed_loop_pole_mp(system, complex(pole), [1], [[gains[0]], [gains[1]]], PD_CHANNELS)
+    assert abs(pole - ref) <= 1e-10 * abs(ref)
+
+
 @pytest.mark.parametrize(
     ("hub", "length", "young", "tip", "gains", "band"),
     [
@@ -156,43 +175,26 @@ def test_two_close_real_poles_on_a_light_hub_are_found_and_certified(
     # poles close together (0.5 % and 0.06 % apart) that no guess comes near and that one
     # cell of the real-axis scan holds together (no sign change); the finer scan, and the
     # scan around every real pole found, find both
-    system = HubBeam(
-        hub_inertia=hub,
-        hub_radius=1.5,
-        length=length,
-        linear_density=9.0,
-        youngs_modulus=young,
-        area_moment=1e-10,
-        tip_mass=tip,
-    )
+    system = _light_hub(hub, length, young, tip)
     st_ = ExactModel(system).closed_loop(PD(*gains)).stability()
     real = np.sort(st_.poles[(st_.poles.imag == 0) & (st_.poles.real > 1.0)].real)
     near = real[(real > band[0]) & (real < band[1])]
     assert near.size == 2
     for p in near:
-        ref = closed_loop_pole_mp(system, complex(p), [1], [[gains[0]], [gains[1]]], PD_CHANNELS)
-        assert abs(p - ref) <= 1e-10 * abs(ref)
+        _assert_pd_pole_is_exact(system, p, gains)
 
 
 def test_a_pole_the_modal_guesses_miss_is_found_from_the_fe_guesses():
     # hypothesis found it: PD(35, −22) on I_hub = 0.01 has a pair 2e-4 off the real axis
     # near 5.07 rad/s that the loop closed on exact modes does not have; the last retry adds
     # the loop closed on finite elements as guesses, and the certificate then holds
-    system = HubBeam(
-        hub_inertia=0.01,
-        hub_radius=1.5,
-        length=4.0,
-        linear_density=9.0,
-        youngs_modulus=186683647.0,
-        area_moment=1e-10,
-    )
+    system = _light_hub(0.01, 4.0, 186683647.0)
     loop = ExactModel(system).closed_loop(PD(35.0, -22.0))
     assert not np.any(np.abs(loop._modal_guesses(60) - 5.07) < 0.5)
     poles = loop.stability().poles
     near = poles[np.abs(poles - 5.07) < 0.01]
     assert near.size == 1 and 0 < near[0].imag < 1e-3
-    ref = closed_loop_pole_mp(system, complex(near[0]), [1], [[35.0], [-22.0]], PD_CHANNELS)
-    assert abs(near[0] - ref) <= 1e-10 * abs(ref)
+    _assert_pd_pole_is_exact(system, near[0], (35.0, -22.0))
 
 
 def _right_count(loop, cert):

@@ -84,6 +84,15 @@ def _element(h: float, ei: float, rho: float) -> tuple[FArray, FArray]:
 MAX_ELEMENTS = 100_000
 
 
+def _element_dofs(e: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Global DOFs (len(e), 4) of elements e (0-based) for their local (ȳ, ȳ', ȳ, ȳ').
+
+    Local DOF k of element e is global 2e − 1 + k; an index ≤ 0 is one of the clamped root's
+    two (not a DOF of the model).
+    """
+    return 2 * np.asarray(e)[:, None] - 1 + np.arange(4)[None, :]
+
+
 class FiniteElementModel(DiscreteModel):
     """Finite-element model with ``n_elements`` equal Hermite-cubic beam elements.
 
@@ -127,7 +136,7 @@ class FiniteElementModel(DiscreteModel):
         n = 2 * E + 1
         # every element at once: global DOFs (E, 4) of the local (ȳ, ȳ', ȳ, ȳ'), the clamped
         # root's two (index ≤ 0) dropped from the triplets
-        dofs = 2 * np.arange(E)[:, None] - 1 + np.arange(4)[None, :]
+        dofs = _element_dofs(np.arange(E))
         rr = np.broadcast_to(dofs[:, :, None], (E, 4, 4))
         cc = np.broadcast_to(dofs[:, None, :], (E, 4, 4))
         live = (rr >= 1) & (cc >= 1)
@@ -155,7 +164,7 @@ class FiniteElementModel(DiscreteModel):
         p = self.system
         E = self.n_elements
         h = p.length / E
-        dofs = 2 * np.arange(E)[:, None] - 1 + np.arange(4)[None, :]  # (E, 4)
+        dofs = _element_dofs(np.arange(E))
         live = dofs >= 1
         rows, cols, vals = [], [], []
         for k, xi in enumerate((0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))):
@@ -191,7 +200,7 @@ class FiniteElementModel(DiscreteModel):
             raise ValueError(f"unknown output kind {kind!r}")
         N = hermite(xi, h, order) * (p.bending_stiffness if order >= 2 else 1.0)
         out = np.zeros((x.size, 2 * E + 1))
-        dofs = 2 * e[:, None] - 1 + np.arange(4)[None, :]  # (len(x), 4); ≤ 0: the clamped root
+        dofs = _element_dofs(e)
         live = dofs >= 1
         rows = np.broadcast_to(np.arange(x.size)[:, None], dofs.shape)
         out[rows[live], dofs[live]] = N[live]  # each (row, DOF) once: no accumulation needed

@@ -203,8 +203,11 @@ class _Series:
     __rmul__ = __mul__
 
 
+@functools.lru_cache(maxsize=64)
 def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
     """Taylor coefficients in μ of :func:`small_tip`'s det and Den′, shape (2, 10).
+
+    Remembered per system (the array is read-only).
 
     The same formulas as :func:`small_tip`, applied to the power series of f_0 … f_3 (exact
     to degree 9, where the next term is below 1e-35 of the first at |μ| ≤ 1.5⁴). With them
@@ -213,7 +216,9 @@ def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
     """
     f0, f1, f2, f3 = (_Series(_COEF[j]) for j in range(4))
     det, _, _, den = _tip(f0, f1, f2, f3, _Series([0.0, 1.0]), dims)
-    return np.array([det.c, den.c])
+    out = np.array([det.c, den.c])
+    out.setflags(write=False)
+    return out
 
 
 @functools.lru_cache(maxsize=64)
@@ -402,23 +407,23 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     if not small.any():
         out: NDArray[np.float64] = one(lam, _real_terms(lam), *dims)
         return out
-    scalar = all(isinstance(v, float | int) for v in dims)
     idx = np.flatnonzero(small.reshape(-1))
-    if scalar and idx.size <= 4:
-        # the one or two low roots a refinement step carries: Horner on Python floats
-        # with the Taylor coefficients of det and Den′ (tip_series), a few microseconds
-        if idx.size == lam.size:
-            out = np.empty(lam.shape)
-        else:
-            big = np.where(small, 2.0 * SMALL_LAMBDA, lam)
-            out = one(big, _real_terms(big), *dims)
+    # the one or two low roots a refinement step carries: Horner on Python floats with the
+    # Taylor coefficients of det and Den′ (tip_series), a few microseconds
+    few = idx.size <= 4 and all(isinstance(v, float | int) for v in dims)
+    if few and idx.size == lam.size:
+        out = np.empty(lam.shape)
+    else:
+        big = np.where(small, 2.0 * SMALL_LAMBDA, lam)
+        out = one(big, _real_terms(big), *dims)
+        if out.shape != lam.shape:
+            out = np.array(np.broadcast_to(out, lam.shape))
+    if few:
         flat = out.reshape(-1)
         coef = _tip_series_lists(tuple(float(v) for v in dims))[0 if hub == "clamped" else 1]
         for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
             flat[i] = -2.0 * _horner_scalar(coef, x**4)
         return out
-    big = np.where(small, 2.0 * SMALL_LAMBDA, lam)
-    out = np.array(np.broadcast_to(one(big, _real_terms(big), *dims), lam.shape))
     ra, ma, ja, ha = (np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v for v in dims)
     det, _, _, den = small_tip(lam[small] ** 4, (ra, ma, ja, ha))
     out[small] = -2.0 * (den if hub == "free" else det)

@@ -149,7 +149,6 @@ class ExactModel(Model):
         self._damping = Damping(sysm) if sysm.is_damped else None
         self._lambda_cache: dict[tuple[int, str], NDArray[np.float64]] = {}
         self._pole_cache: dict[tuple[int, str], tuple[CArray, Certificate]] = {}
-        self._tip_series: NDArray[np.float64] | None = None  # tip_series(dims), on first use
 
     @property
     def name(self) -> str:
@@ -178,14 +177,13 @@ class ExactModel(Model):
 
         The series route of :meth:`_hub_angle_flat` (``det/(μ Den′)``) without the complex
         numbers it does not need there, with det and Den′ as polynomials in μ
-        (:func:`tip_series`, formed once per model); below μ = 1e-200 the rigid double pole
+        (:func:`tip_series`, formed once per system); below μ = 1e-200 the rigid double pole
         −1/(J ω²).
         """
         z = w / self._wref
         mu = z * z
-        if self._tip_series is None:
-            self._tip_series = tip_series(self._dims)
-        det, den = self._tip_series @ powers(mu, self._tip_series.shape[1])
+        c = tip_series(self._dims)
+        det, den = c @ powers(mu, c.shape[1])
         out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             np.divide((self._L / self._EI) * det, mu * den, out=out, where=den != 0)
@@ -251,9 +249,8 @@ class ExactModel(Model):
         large &= ~axis
         if small.any():
             m = mu[small]
-            if self._tip_series is None:
-                self._tip_series = tip_series(self._dims)
-            det, den = real_matmul(self._tip_series, powers(m, self._tip_series.shape[1]))
+            c = tip_series(self._dims)
+            det, den = real_matmul(c, powers(m, c.shape[1]))
             tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
             with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
                 ratio = _safe_ratio(scale * det, m * den)

@@ -647,12 +647,12 @@ class ExactClosedLoop(ClosedLoop):
                 )
             roots = self._merge(self._polish(np.concatenate(attempts)), scanned)
             if attempt == 2:
-                for r in np.unique(np.abs(roots[roots.imag == 0].real)):
-                    if r > 0:
-                        scanned.append(
-                            real_axis_scan(self.log_characteristic, 0.95 * r, 1.05 * r, 2001)
-                        )
-                roots = self._merge(roots, scanned)
+                near = [
+                    real_axis_scan(self.log_characteristic, 0.95 * r, 1.05 * r, 2001)
+                    for r in np.unique(np.abs(roots[roots.imag == 0].real))
+                    if r > 0
+                ]
+                roots = self._merge(roots, near)
             try:
                 inside, (radius, count) = self._check(roots, n, m0)
             except CertificationError as err:

@@ -108,11 +108,11 @@ def frequencies_from_ratios(dims: FArray, wref: FArray, n: int, hub: Hub = "free
     hi = np.full(S, (n + 2) * np.pi)
     d4 = [dims[:, j] for j in range(4)]
     for _ in range(60):  # widen until every system has n roots below hi
-        short = count_below(tuple(d4), hi, hub) < n  # type: ignore[arg-type]
+        top = count_below(tuple(d4), hi, hub)  # type: ignore[arg-type]
+        short = top < n
         if not short.any():
             break
         hi = np.where(short, hi * 1.5, hi)
-    top = count_below(tuple(d4), hi, hub)  # type: ignore[arg-type]
     m = int(np.ceil(hi.max() / step)) + 1
     grid = np.linspace(0.0, 1.0, m)[None, :] * hi[:, None]  # (S, m), one row per system
     # the certificate of natural_lambdas, row by row: as many sign changes of Δ below hi as
