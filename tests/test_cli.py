@@ -273,7 +273,7 @@ def test_failed_report_write_changes_nothing(tmp_path, monkeypatch):
 
     monkeypatch.setattr(plotting, "save", failing_save)
     with pytest.raises(OSError):
-        write.write_report(res, out)
+        write.write_report(res, out, processes=1)  # serial: the calls are counted here
     assert len(calls) == 3
     assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging folder left behind
     assert [p.name for p in out.iterdir()] == ["report.md"]

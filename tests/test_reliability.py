@@ -255,3 +255,114 @@ def test_staging_clean_up_survives_an_interrupt_inside_it(tmp_path, monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         files._remove(stage)
     assert len(calls) == 2 and not stage.exists()
+
+
+# --------------------------------------------------------------- figures drawn in two processes
+def _tiny(label: str, fail_in=None, pidfile=None, sleep=0.0, parent=None):
+    """A FigureJob ``make`` that draws a labelled line; it raises or sleeps where asked."""
+
+    def make():
+        import matplotlib.pyplot as plt
+
+        here = "parent" if os.getpid() == parent else "child"
+        if pidfile is not None and here == "child":
+            pidfile.write_text(str(os.getpid()))
+        if sleep and here == "child":
+            time.sleep(sleep)
+        if fail_in == here or fail_in == "both":
+            raise OSError(28, f"No space left on device ({label}, {here})")
+        fig, ax = plt.subplots(figsize=(2, 1.5))
+        ax.plot([0, 1, 2], [0, 1, 0.5], label=label)
+        ax.set_title(label)
+        return fig
+
+    return make
+
+
+def _jobs(folder, n=4, **kw):
+    from flexhub.report.figures import FigureJob
+
+    return [
+        FigureJob(folder / f"f{k}.png", _tiny(f"f{k}", parent=os.getpid(), **kw)) for k in range(n)
+    ]
+
+
+def test_figures_in_two_processes_are_the_serial_files(tmp_path):
+    from flexhub.report.figures import draw_all, split
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    draw_all(_jobs(a), processes=1)
+    draw_all(_jobs(b), processes=2)
+    assert sorted(p.name for p in a.iterdir()) == [f"f{k}.png" for k in range(4)]
+    for p in a.iterdir():
+        assert p.read_bytes() == (b / p.name).read_bytes(), p.name
+    mine, theirs = split(_jobs(a))
+    assert mine and theirs  # both processes had work
+
+
+def test_a_failed_child_is_redrawn_here_and_a_failure_here_is_raised(tmp_path):
+    from flexhub.report.figures import draw_all
+
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    draw_all(_jobs(ref), processes=1)
+    got = tmp_path / "got"
+    got.mkdir()
+    draw_all(_jobs(got, fail_in="child"), processes=2)  # the child's share is drawn again here
+    for p in ref.iterdir():
+        assert p.read_bytes() == (got / p.name).read_bytes(), p.name
+    for where in ("parent", "both"):
+        with pytest.raises(OSError, match="No space left"):
+            draw_all(_jobs(tmp_path, fail_in=where), processes=2)
+    with pytest.raises(ValueError, match="processes must be at least 1"):
+        draw_all(_jobs(tmp_path), processes=0)
+
+
+def test_an_interrupt_here_kills_and_reaps_the_child(tmp_path):
+    from flexhub.report.figures import FigureJob, draw_all
+
+    pidfile = tmp_path / "child.pid"
+    jobs = _jobs(tmp_path, n=2, pidfile=pidfile, sleep=60.0)
+
+    def interrupted():
+        for _ in range(500):  # until the child has started its (slow) figure
+            if pidfile.exists() and pidfile.read_text():
+                break
+            time.sleep(0.01)
+        raise KeyboardInterrupt
+
+    jobs[0] = FigureJob(tmp_path / "x.png", interrupted, cost=5.0)  # the parent's share
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        draw_all(jobs, processes=2)
+    assert time.perf_counter() - t0 < 30  # not the child's 60 s: it was killed
+    with pytest.raises(ChildProcessError):  # and reaped: no zombie left
+        os.waitpid(int(pidfile.read_text()), os.WNOHANG)
+
+
+def test_no_fork_while_other_threads_run():
+    import threading
+
+    from flexhub.report.figures import default_processes
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert default_processes() == 1
+    finally:
+        stop.set()
+        t.join()
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(0.1, 10.0), min_size=1, max_size=12))
+def test_figure_split_is_balanced(costs):
+    from flexhub.report.figures import FigureJob, split
+
+    jobs = [FigureJob(Path(f"{k}.png"), lambda: None, c) for k, c in enumerate(costs)]
+    a, b = split(jobs)
+    assert sorted(map(id, a + b)) == sorted(map(id, jobs))
+    gap = abs(sum(j.cost for j in a) - sum(j.cost for j in b))
+    assert gap <= max(costs) + 1e-12

@@ -231,6 +231,10 @@ def convergence_plot(
     return fig, axes, lines
 
 
+#: The resolution (dots per inch) :func:`save` writes PNGs at.
+SAVE_DPI = 110
+
+
 def save(fig: Any, path: str) -> None:
     """Write a figure as PNG and close it.
 
@@ -245,7 +249,7 @@ def save(fig: Any, path: str) -> None:
     if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
         fig.set_layout_engine(None)
     # zlib level 1: a tenth of the paper's figure time goes to level 6, for 8 % smaller files
-    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
+    fig.savefig(path, dpi=SAVE_DPI, pil_kwargs={"compress_level": 1})
     plt.close(fig)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import functools
 import html
 import json
 from collections.abc import Iterable, Sequence
@@ -19,6 +20,7 @@ import numpy as np
 
 from .. import plotting
 from .._version import __version__
+from .figures import FigureJob, draw_all
 from .files import dumps, publish_folder
 from .paper import SEED_N_MODES, PaperResults, Progress
 
@@ -52,19 +54,25 @@ def _fmt(v: Any) -> str:
 
 
 def write_report(
-    res: PaperResults, out: str | Path, progress: Progress | None = None, force: bool = False
+    res: PaperResults,
+    out: str | Path,
+    progress: Progress | None = None,
+    force: bool = False,
+    processes: int | None = None,
 ) -> Path:
     """Write all outputs of the reproduction into ``out``: the old report or the new, never mixed.
 
     The files are written into a staging folder beside the real target and swapped in at once
     (:func:`flexhub.report.files.publish_folder`). A non-empty ``out`` that holds no earlier
-    report is refused unless ``force``.
+    report is refused unless ``force``. ``processes``: 1 draws the figures here one after the
+    other, 2 shares them with a forked child; ``None`` chooses
+    (:func:`flexhub.report.figures.default_processes`). The files are the same either way.
     """
     say = progress or (lambda _msg: None)
 
     def fill(stage: Path) -> None:
         say("writing figures and data")
-        blocks = _write_all(res, stage)
+        blocks = _write_all(res, stage, processes)
         say("writing report.md and report.html")
         (stage / "report.md").write_text(_markdown(blocks), encoding="utf-8")
         (stage / "report.html").write_text(_html(blocks, stage), encoding="utf-8")
@@ -73,15 +81,21 @@ def write_report(
     return target
 
 
-def _write_all(res: PaperResults, d: Path) -> list[Block]:
-    """Every figure, table and data file of the report into ``d``; the page as blocks."""
+def _write_all(res: PaperResults, d: Path, processes: int | None = None) -> list[Block]:
+    """Every figure, table and data file of the report into ``d``; the page as blocks.
+
+    The sections write their data and list their figures; the figures are drawn last, all
+    together (:func:`flexhub.report.figures.draw_all`).
+    """
+    figs: list[FigureJob] = []
     blocks = _intro(res, d)
-    section, errors = _figs_2_3(res, d)
+    section, errors = _figs_2_3(res, d, figs)
     blocks += section
-    blocks += _figs_4_6(res, d)
+    blocks += _figs_4_6(res, d, figs)
     blocks += _table2(res, d)
-    blocks += _convergence(res, d)
+    blocks += _convergence(res, d, figs)
     _results_json(res, d, errors)
+    draw_all(figs, processes)
     return blocks
 
 
@@ -143,22 +157,34 @@ def _intro(res: PaperResults, d: Path) -> list[Block]:
     return blocks
 
 
-def _figs_2_3(res: PaperResults, d: Path) -> tuple[list[Block], dict[str, float]]:
+def _figs_2_3(
+    res: PaperResults, d: Path, figs: list[FigureJob]
+) -> tuple[list[Block], dict[str, float]]:
     """Figs. 2–3: the GSS closed form against RK45, with the printed form on s = jω."""
     lu, _ = _units(res)
     blocks: list[Block] = [("h2", "Figs. 2–3: GSS closed form against numerical integration")]
     real, jw = res.checks["real"], res.checks["jw"]
-    fig = plotting.z3_plot(real, res.seed_z3["real"], "z₃(x) at μ² = 4, θ̄ = 0.1 (Fig. 2)", lu)[0]
-    plotting.save(fig, str(d / "fig2_z3.png"))
-    fig = plotting.z3_plot(
-        jw, res.seed_z3["jw"], f"z₃(x) on s = jω, ω = {res.jw_omega:.3g} rad/s, θ̄ = 0.1", lu
-    )[0]
-    plotting.save(fig, str(d / "fig2_z3_jw.png"))
+    title_jw = f"z₃(x) on s = jω, ω = {res.jw_omega:.3g} rad/s, θ̄ = 0.1"
     labels = {"real": "μ² = 4 (s = 2)", "jw": f"s = j{res.jw_omega:.3g}"}
-    fig = plotting.error_plot(res.checks, labels, lu)[0]
-    plotting.save(fig, str(d / "fig3_error.png"))
-    fig = plotting.fundamental_plot(res.fundamental, res.jw_omega, lu)[0]
-    plotting.save(fig, str(d / "fig_fundamental_jw.png"))
+    figs += [
+        FigureJob(
+            d / "fig2_z3.png",
+            lambda: plotting.z3_plot(
+                real, res.seed_z3["real"], "z₃(x) at μ² = 4, θ̄ = 0.1 (Fig. 2)", lu
+            )[0],
+        ),
+        FigureJob(
+            d / "fig2_z3_jw.png",
+            lambda: plotting.z3_plot(jw, res.seed_z3["jw"], title_jw, lu)[0],
+        ),
+        FigureJob(
+            d / "fig3_error.png", lambda: plotting.error_plot(res.checks, labels, lu)[0], 1.5
+        ),
+        FigureJob(
+            d / "fig_fundamental_jw.png",
+            lambda: plotting.fundamental_plot(res.fundamental, res.jw_omega, lu)[0],
+        ),
+    ]
     for key, chk in res.checks.items():
         _csv(
             d / f"z3_{key}.csv",
@@ -214,7 +240,7 @@ def _figs_2_3(res: PaperResults, d: Path) -> tuple[list[Block], dict[str, float]
     return blocks, {"real_s": err_r, "jw": err_j, "printed_form_jw": seed_j}
 
 
-def _figs_4_6(res: PaperResults, d: Path) -> list[Block]:
+def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Block]:
     """Figs. 4–6: exact, assumed-modes and finite-element frequency responses."""
     lu, tu = _units(res)
     blocks: list[Block] = [("h2", "Figs. 4–6: frequency responses, exact against approximations")]
@@ -233,14 +259,20 @@ def _figs_4_6(res: PaperResults, d: Path) -> list[Block]:
     }
     for band, (fname, caption) in names.items():
         cols = res.responses[band]
-        fig = plotting.bode_plot(
-            [cols["tip"], cols["hub"]],
-            ["tip deflection ȳ(L)/u", "hub angle θ/u"],
-            [f"{lu}/({tu})", f"rad/({tu})"],
-            caption,
-            markers=[r["exact"] for r in res.table2],
-        )[0]
-        plotting.save(fig, str(d / fname))
+        figs.append(
+            FigureJob(
+                d / fname,
+                functools.partial(
+                    _bode,
+                    [cols["tip"], cols["hub"]],
+                    ["tip deflection ȳ(L)/u", "hub angle θ/u"],
+                    [f"{lu}/({tu})", f"rad/({tu})"],
+                    caption,
+                    markers=[r["exact"] for r in res.table2],
+                ),
+                3.5 if band == "modes3to6" else 2.5,  # more crossings, more ticks
+            )
+        )
         blocks.append(("img", fname, caption))
         header = ["omega_rad_s"]
         data = [cols["tip"][0].omega]
@@ -300,14 +332,20 @@ def _table2(res: PaperResults, d: Path) -> list[Block]:
     return blocks
 
 
-def _convergence(res: PaperResults, d: Path) -> list[Block]:
+def _bode(*args: Any, **kw: Any) -> Any:
+    return plotting.bode_plot(*args, **kw)[0]
+
+
+def _convergence(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Block]:
     """Convergence of both approximations towards the exact frequencies."""
     blocks: list[Block] = [("h2", "Convergence of the approximations")]
     am, fe = res.convergence["assumed-modes"], res.convergence["fem"]
-    fig = plotting.convergence_plot(
-        [am, fe], ["number of assumed modes N", "number of finite elements E"]
-    )[0]
-    plotting.save(fig, str(d / "fig_convergence.png"))
+    axes = ["number of assumed modes N", "number of finite elements E"]
+    figs.append(
+        FigureJob(
+            d / "fig_convergence.png", lambda: plotting.convergence_plot([am, fe], axes)[0], 2.0
+        )
+    )
     rows = am.rows() + fe.rows()
     _csv(d / "convergence.csv", list(rows[0].keys()), ([r[k] for k in r] for r in rows))
     _json(d / "convergence.json", rows)

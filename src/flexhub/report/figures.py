@@ -1,0 +1,136 @@
+"""Draw the report's figures: half of them in a forked child process where that is safe.
+
+Matplotlib spends most of the paper's time laying out and rendering text, in one thread.
+The figures are independent, so :func:`draw_all` splits them into two groups of about equal
+cost (the largest first, each to the lighter group) and draws one group in a child made by
+``os.fork`` while this process draws the other. The child inherits the results and the
+loaded fonts; nothing is pickled. It never returns into the caller's stack: it leaves
+through ``os._exit``, so no clean-up of the caller runs twice.
+
+The pixels do not depend on which process drew them. If the child fails, this process
+draws the child's figures again itself, so an error is raised here, with its traceback,
+exactly as in a serial run. If this process fails or is interrupted (Ctrl-C, or SIGTERM
+turned into an interrupt), the child is killed and reaped before the error goes on, so the
+caller's clean-up never races a child still writing. Without ``os.fork``, with one CPU, or
+with other Python threads alive (a forked child would inherit their locks held), the
+figures are drawn here one after the other.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .. import plotting
+
+
+@dataclass(frozen=True)
+class FigureJob:
+    """One figure of the report: where it goes, how to make it, and its relative cost."""
+
+    path: Path
+    make: Callable[[], Any]  # returns a matplotlib figure
+    cost: float = 1.0
+
+
+def draw(job: FigureJob) -> None:
+    """Make one figure and save it as PNG.
+
+    The figure is created at the resolution it is saved at (:data:`flexhub.plotting.SAVE_DPI`),
+    so the text that ``tight_layout`` measured is drawn from matplotlib's cache of text
+    metrics; created at another dpi, every label would be measured twice.
+    """
+    import matplotlib
+
+    with matplotlib.rc_context({"figure.dpi": plotting.SAVE_DPI}):
+        fig = job.make()
+    plotting.save(fig, str(job.path))
+
+
+def split(jobs: Sequence[FigureJob]) -> tuple[list[FigureJob], list[FigureJob]]:
+    """Two groups of about equal total cost: the largest job first, each to the lighter group."""
+    groups: tuple[list[FigureJob], list[FigureJob]] = ([], [])
+    totals = [0.0, 0.0]
+    for job in sorted(jobs, key=lambda j: -j.cost):
+        k = 0 if totals[0] <= totals[1] else 1
+        groups[k].append(job)
+        totals[k] += job.cost
+    return groups
+
+
+def default_processes() -> int:
+    """2 where a fork is possible, safe and useful (several CPUs, no other threads), else 1."""
+    if not hasattr(os, "fork") or threading.active_count() > 1:
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return 2 if cpus > 1 else 1
+
+
+def draw_all(jobs: Sequence[FigureJob], processes: int | None = None) -> None:
+    """Draw and save every figure, in two processes when ``processes`` (default: see
+    :func:`default_processes`) is 2 or more."""
+    n = default_processes() if processes is None else processes
+    if n < 1:
+        raise ValueError(f"processes must be at least 1, got {n}")
+    if n == 1 or len(jobs) < 2 or not hasattr(os, "fork"):
+        for job in jobs:
+            draw(job)
+        return
+    mine, theirs = split(jobs)
+    pid = os.fork()
+    if pid == 0:  # the child: draw, then leave without unwinding the parent's stack
+        code = 1
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            signal.pthread_sigmask(signal.SIG_SETMASK, set())
+            for job in theirs:
+                draw(job)
+            code = 0
+        finally:
+            os._exit(code)
+    failed = True
+    try:
+        for job in mine:
+            draw(job)
+        failed = False
+    finally:
+        if failed:
+            _kill(pid)
+        status = _reap(pid)
+    if status != 0:
+        for job in theirs:  # the child failed: again here, where its error can be seen
+            draw(job)
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+def _reap(pid: int) -> int:
+    """Wait for the child, through interrupts; its exit code (negative: killed by a signal)."""
+    pending: BaseException | None = None
+    code = 1
+    while True:
+        try:
+            code = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+            break
+        except ChildProcessError:  # already reaped elsewhere: its result is unknown
+            break
+        except KeyboardInterrupt as exc:  # Ctrl-C while waiting: kill it, and still reap it
+            pending = exc
+            _kill(pid)
+    if pending is not None:
+        raise pending
+    return code
