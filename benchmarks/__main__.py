@@ -46,6 +46,29 @@ def timeit(func: Callable[[], Any], repeat: int, warmup: int = 1) -> float:
     return statistics.median(times)
 
 
+def timeit_side(*funcs: Callable[[], Any], repeat: int, warmup: int = 1) -> list[float]:
+    """Median wall times of each of ``funcs``, timed in turn (a, b, ..., a, b, ...) so that a
+    change in the machine's load falls on all of them alike."""
+    for _ in range(warmup):
+        for f in funcs:
+            f()
+    times: list[list[float]] = [[] for _ in funcs]
+    for _ in range(repeat):
+        for f, out in zip(funcs, times, strict=True):
+            t0 = time.perf_counter()
+            f()
+            out.append(time.perf_counter() - t0)
+    return [statistics.median(ts) for ts in times]
+
+
+def timeit_pair(
+    a: Callable[[], Any], b: Callable[[], Any], repeat: int, warmup: int = 1
+) -> tuple[float, float]:
+    """:func:`timeit_side` for two functions."""
+    ta, tb = timeit_side(a, b, repeat=repeat, warmup=warmup)
+    return ta, tb
+
+
 def machine() -> dict[str, Any]:
     info: dict[str, Any] = {
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
@@ -89,10 +112,41 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     lti = ss.StateSpace(A, B, C, D)
     t_sig = timeit(lambda: ss.freqresp(lti, w=omega), max(1, repeat // 2))
     big = np.geomspace(0.1, 1000.0, sizes["frf_big"])
-    t_big = timeit(lambda: exact.hub_angle(1j * big), repeat)
+    s_big = 1j * big
     # the floor: the transcendental calls θ/u needs (e^{−λ}, cos λ, sin λ) on the same λ
     lam = np.sqrt(big / system.frequency_scale)
-    t_floor = timeit(lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)), repeat)
+    # with the compiled kernels (flexhub[fast], FLEXHUB_COMPILED=1) where numba is installed,
+    # timed in turn with the numpy path and the floor
+    from flexhub.exact import compiled
+
+    def with_kernels() -> Any:
+        compiled.use(True)
+        try:
+            return exact.hub_angle(s_big)
+        finally:
+            compiled.use(None)
+
+    try:
+        import numba  # noqa: F401
+
+        kernels: list[Callable[[], Any]] = [with_kernels]
+        rel_k = np.abs(with_kernels() / exact.hub_angle(s_big) - 1)
+        k_max = int(np.argmax(rel_k))
+        w_near = exact.natural_frequencies(3)
+        compiled_diff = {
+            "max": float(rel_k[k_max]),
+            "q999": float(np.quantile(rel_k, 0.999)),
+            "omega_at_max": float(big[k_max]),
+            "nearest_pole": float(w_near[np.argmin(np.abs(w_near - big[k_max]))]),
+        }
+    except ImportError:
+        kernels, compiled_diff = [], {}
+    t_big, t_floor, *t_kern = timeit_side(
+        lambda: exact.hub_angle(s_big),
+        lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)),
+        *kernels,
+        repeat=repeat,
+    )
     # complex s (off the axis): two complex exponentials a point
     zs = lam * np.exp(0.3j)
     t_cfloor = timeit(lambda: (np.exp(-zs), np.exp(1j * zs)), repeat)
@@ -112,6 +166,8 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "exact_points_per_s_at_big": sizes["frf_big"] / t_big,
         "exact_ns_per_point_at_big": 1e9 * t_big / sizes["frf_big"],
         "big_points": sizes["frf_big"],
+        "compiled_ns_per_point": 1e9 * t_kern[0] / big.size if t_kern else None,
+        "compiled_rel_diff": compiled_diff,
     }
 
 
@@ -181,16 +237,19 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     return out
 
 
-def bench_paper(repeat: int) -> float:
-    """4. flexhub paper end to end (compute and write everything)."""
+def bench_paper(repeat: int) -> dict[str, float]:
+    """4. flexhub paper end to end (compute and write everything), as it runs by default and
+    with its figures drawn in this one process."""
+    from flexhub.report.figures import default_processes
     from flexhub.report.paper import compute
     from flexhub.report.write import write_report
 
-    def run() -> None:
+    def run(processes: int | None) -> None:
         with tempfile.TemporaryDirectory() as d:
-            write_report(compute(), Path(d) / "out")
+            write_report(compute(), Path(d) / "out", processes=processes)
 
-    return timeit(run, repeat, warmup=1)
+    default, serial = timeit_pair(lambda: run(None), lambda: run(1), repeat)
+    return {"default": default, "serial": serial, "processes": default_processes()}
 
 
 def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
@@ -404,6 +463,20 @@ def markdown(res: dict[str, Any]) -> str:
         f"a point (floor: numpy's exp, cos, sin on the same λ, "
         f"{f['floor_ns_per_point']:.0f} ns) | | "
         f"{f['exact_ns_per_point_at_big'] / f['floor_ns_per_point']:.2g}× floor |",
+        *(
+            [
+                f"| 1. same, compiled kernels (`flexhub[fast]`, `FLEXHUB_COMPILED=1`) | "
+                f"{f['compiled_ns_per_point']:.0f} ns a point (the numpy path's values: "
+                "bit for bit above λ = 1.5, below within a ten-term sum's rounding; relative "
+                f"difference 99.9 % under {f['compiled_rel_diff']['q999']:.1e}, at most "
+                f"{f['compiled_rel_diff']['max']:.1e} at ω = "
+                f"{f['compiled_rel_diff']['omega_at_max']:.4g}, beside the pole at "
+                f"{f['compiled_rel_diff']['nearest_pole']:.4g} rad/s) | | "
+                f"{f['compiled_ns_per_point'] / f['floor_ns_per_point']:.2g}× floor |"
+            ]
+            if f.get("compiled_ns_per_point")
+            else []
+        ),
         f"| 1. θ/u at complex s, {f['big_points']} points | {f['complex_ns_per_point']:.0f} ns "
         f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns) | | "
         f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
@@ -434,7 +507,12 @@ def markdown(res: dict[str, Any]) -> str:
             f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms (floor: "
             f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms) | | {t / fl:.3g}× floor |"
         )
-    lines.append(f"| 4. `flexhub paper` end to end | {res['paper_seconds']:.2f} s | | |")
+    pp = res["paper_seconds"]
+    lines.append(
+        f"| 4. `flexhub paper` end to end | {pp['default']:.2f} s (figures in {pp['processes']}"
+        f" processes) | figures in one process: {pp['serial']:.2f} s |"
+        f" {pp['serial'] / pp['default']:.3g}× |"
+    )
     d = res["deflection"]
     lines.append(
         f"| 5. deflection, {d['positions']} x × {d['frequencies']} ω | "

@@ -39,6 +39,7 @@ OPTIONAL = {
     "sympy",
     "PIL",
     "threadpoolctl",
+    "numba",
 }
 # (importing module, third-party package): a core dependency imported inside a function, for
 # import time alone, each with its reason

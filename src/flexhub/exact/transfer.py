@@ -72,7 +72,7 @@ from ..model import (
     check_x,
 )
 from ..system import HubBeam
-from . import bvp
+from . import bvp, compiled
 from .damped import Damping
 from .functions import (
     SMALL_LAMBDA,
@@ -180,9 +180,9 @@ class ExactModel(Model):
         (:func:`tip_series`, formed once per system); below μ = 1e-200 the rigid double pole
         −1/(J ω²).
         """
+        c = tip_series(self._dims)
         z = w / self._wref
         mu = z * z
-        c = tip_series(self._dims)
         det, den = c @ powers(mu, c.shape[1])
         out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -232,6 +232,10 @@ class ExactModel(Model):
             with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
                 lam = np.sqrt(w / self._wref)
             if lam.max() <= 1e30 and w.min() > 0:
+                if compiled.wanted():  # both branches in one compiled pass
+                    c = tip_series(self._dims)
+                    J = self._one.total_inertia
+                    return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
                 if lam.min() > SMALL_LAMBDA:
                     return self._hub_angle_axis(lam).astype(np.complex128)
                 small = lam <= SMALL_LAMBDA

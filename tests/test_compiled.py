@@ -1,0 +1,129 @@
+"""The optional compiled kernels (numba, ``flexhub[fast]``) against the numpy paths and mpmath.
+
+Above λ = 1.5 a kernel is the numpy path's arithmetic on numpy's transcendental values: the
+results must be equal bit for bit. On the series range it sums the same two polynomials by
+Horner's rule: the difference must stay within the rounding bound of a ten-term sum.
+"""
+
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import strategies
+from flexhub import ExactModel, HubBeam
+from flexhub.exact import compiled
+from flexhub.exact.functions import SMALL_LAMBDA, tip_series
+from reference import reference
+
+pytest.importorskip("numba")
+
+U = np.finfo(float).eps / 2
+
+
+@pytest.fixture
+def both():
+    """Evaluate ``f()`` with the numpy paths and with the kernels; restore the default."""
+
+    def run(f):
+        try:
+            compiled.use(False)
+            a = f()
+            compiled.use(True)
+            b = f()
+        finally:
+            compiled.use(None)
+        return a, b
+
+    return run
+
+
+def _omegas(system: HubBeam, n: int = 20001) -> np.ndarray:
+    w0 = system.frequency_scale
+    w = np.geomspace(1e-4 * w0, 1e5 * w0, n)
+    return np.concatenate([w, -w[::7], [1e-150 * w0, SMALL_LAMBDA**2 * w0]])
+
+
+def _series_bound(system: HubBeam, w: np.ndarray) -> np.ndarray:
+    """|Δ(θ/u)| a ten-term sum's rounding allows: γ·(Σ|c_k μ^k| in det and in Den′)."""
+    mu = (np.abs(w) / system.frequency_scale) ** 2
+    c = tip_series(system.dimensionless)
+    pw = mu[None, :] ** np.arange(c.shape[1])[:, None]
+    (sdet, sden), (det, den) = np.abs(c) @ pw, c @ pw
+    scale = system.length / (system.youngs_modulus * system.area_moment)
+    mden = np.abs(mu * den)
+    return 4 * c.shape[1] * U * scale * (sdet / mden + np.abs(det) * sden / (mden * np.abs(den)))
+
+
+def _check(system: HubBeam, both) -> None:
+    ex = ExactModel(system)
+    w = _omegas(system)
+    ref, got = both(lambda: ex.hub_angle(1j * w))
+    lam = np.sqrt(np.abs(w) / system.frequency_scale)
+    big = lam > SMALL_LAMBDA
+    assert got.dtype == np.complex128 and not got.imag.any()
+    np.testing.assert_array_equal(got[big], ref[big])  # bit for bit
+    small = ~big & (lam > 1e-90)
+    diff = np.abs(got[small] - ref[small])
+    assert np.all(diff <= _series_bound(system, w[small])), diff.max()
+    tiny = lam <= 1e-90  # the rigid double pole, by the same expression
+    np.testing.assert_array_equal(got[tiny], ref[tiny])
+
+
+def test_theta_u_on_jw_is_the_numpy_path(both):
+    _check(HubBeam.paper(), both)
+
+
+@settings(max_examples=15, deadline=None)
+@given(strategies.systems())
+def test_theta_u_on_jw_is_the_numpy_path_for_any_system(system):
+    def run(f):
+        try:
+            compiled.use(False)
+            a = f()
+            compiled.use(True)
+            return a, f()
+        finally:
+            compiled.use(None)
+
+    _check(system, run)
+
+
+def test_theta_u_compiled_against_mpmath(both):
+    system = HubBeam.paper()
+    ex = ExactModel(system)
+    w0 = system.frequency_scale
+    # both branches, next to the first pole and zero and far up the axis
+    w = np.array([0.3, 1.4**2, 1.6**2, 7.3, 40.0, 900.0]) * w0
+    _, got = both(lambda: ex.hub_angle(1j * w))
+    want = np.array([reference(system, 1j * v)["theta"] for v in w])
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_kernels_only_when_asked(monkeypatch):
+    monkeypatch.delenv("FLEXHUB_COMPILED", raising=False)
+    assert compiled.wanted() is False  # the default: the numpy paths
+    monkeypatch.setenv("FLEXHUB_COMPILED", "1")
+    assert compiled.wanted() is True
+    compiled.use(False)
+    try:
+        assert compiled.wanted() is False  # use() overrides the environment
+    finally:
+        compiled.use(None)
+    monkeypatch.setenv("FLEXHUB_COMPILED", "yes")
+    with pytest.raises(ValueError, match="FLEXHUB_COMPILED must be 0 or 1"):
+        compiled.wanted()
+    with pytest.raises(TypeError, match="on must be True, False or None"):
+        compiled.use("yes")  # type: ignore[arg-type]
+
+
+def test_asked_for_without_numba_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "numba", None)  # import numba now fails
+    monkeypatch.setattr(compiled, "_kernels", {})
+    compiled.use(True)
+    try:
+        with pytest.raises(ImportError, match=r"pip install 'flexhub\[fast\]'"):
+            ExactModel().hub_angle(1j * np.array([1.0, 10.0]))
+    finally:
+        compiled.use(None)
