@@ -297,7 +297,7 @@ def test_fields_on_an_exact_pole_are_complex_infinity(monkeypatch):
 
     def on_pole(lam, dims):
         inf = np.full(lam.shape, np.inf)
-        return inf, np.zeros(lam.shape) * inf, inf, -inf, inf
+        return inf, np.zeros(lam.shape) * inf, inf, -inf, inf, (inf, inf, inf)
 
     monkeypatch.setattr(transfer, "_axis_coefficients", on_pole)
     with warnings.catch_warnings():

@@ -9,9 +9,9 @@ functions, compiled; no fastmath, so nothing is reassociated or fused into an FM
 results are the numpy path's **bit for bit** on any machine: a test holds them equal with
 ``array_equal``.
 
-Off unless asked for. The first use in a process imports numba (~0.3 s) and loads the
-kernels from numba's disk cache (compiled once, ~1 s, on the first use ever); that pays back
-only over tens of millions of points, so a short script is faster without it. Turn it on
+Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
+kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
+millions of points, so a short script is faster without it. Turn it on
 with ``FLEXHUB_COMPILED=1`` in the environment or :func:`use`; ``FLEXHUB_COMPILED=0`` (or
 unset) keeps the pure numpy paths. Asked for without numba installed, the first call that
 would use it raises an ``ImportError`` that says how to install it.
@@ -126,7 +126,7 @@ _SOURCES = {"hub_jw": _hub_jw}
 
 
 def _kernel(name: str) -> Any:
-    """The compiled kernel ``name``, built (or loaded from numba's disk cache) on first use."""
+    """The compiled kernel ``name``, compiled on its first use in the process."""
     global _DC, _DF
     k = _kernels.get(name)
     if k is None:
@@ -134,7 +134,9 @@ def _kernel(name: str) -> Any:
         if _DC is None:
             _DC = nb.njit(inline="always")(_dc_real)
             _DF = nb.njit(inline="always")(_df_real)
-        k = _kernels[name] = nb.njit(cache=True, nogil=True)(_SOURCES[name])
+        # no disk cache: numba's does not see a change in functions defined in another file
+        # (numba/numba#1833), and these call functions.py's formulas
+        k = _kernels[name] = nb.njit(nogil=True)(_SOURCES[name])
     return k
 
 

@@ -253,18 +253,20 @@ class Damping:
         det, nc, nd, dhat = (v[pos] for v in self.small(p))
         mu, g = p.mu[pos], p.g[pos]
         r = self.dims[0]
-        t = mu * x**4
+        x2 = x * x  # powers by multiplication: numpy's x**3 and x**4 call pow()
+        x3, x4 = x2 * x, x2 * x2
+        t = mu * x4
         g0, g1, g2, g3 = krylov(t)
         if order == 0:
             h0, h1 = krylov_h(t)
-            num = g * det * x**4 * (r * h0 + x * h1) + nc * x**2 * g2 + nd * x**3 * g3
+            num = g * det * x4 * (r * h0 + x * h1) + nc * x2 * g2 + nd * x3 * g3
         elif order == 1:
             h0, _ = krylov_h(t)
-            num = g * det * (r * x**3 * g3 + x**4 * h0) + nc * x * g1 + nd * x**2 * g2
+            num = g * det * (r * x3 * g3 + x4 * h0) + nc * x * g1 + nd * x2 * g2
         elif order == 2:
-            num = g * det * (r * x**2 * g2 + x**3 * g3) + nc * g0 + nd * x * g1
+            num = g * det * (r * x2 * g2 + x3 * g3) + nc * g0 + nd * x * g1
         else:
-            num = g * det * (r * x * g1 + x**2 * g2) + nc * mu * x**3 * g3 + nd * g0
+            num = g * det * (r * x * g1 + x2 * g2) + nc * mu * x3 * g3 + nd * g0
         out = np.full(num.shape, complex(np.inf, 0.0))
         ok = dhat != 0
         out[ok] = num[ok] / dhat[ok]

@@ -430,19 +430,22 @@ class ExactModel(Model):
         det, nc, nd, den = (v[pos] for v in tip)
         mu = mu[pos]
         r = self._dims[0]
-        t = mu * xs**4
+        # powers by multiplication: numpy's x**3 and x**4 call pow(), ~14 ns a point each
+        x2 = xs * xs
+        x3, x4 = x2 * xs, x2 * x2
+        t = mu * x4
         if order <= 1:
             g0, g1, g2, g3, h0, h1 = krylov_with_h(t, 2)
         else:
             g0, g1, g2, g3 = krylov(t)
         if order == 0:
-            num = det * xs**4 * (r * h0 + xs * h1) + nc * xs**2 * g2 + nd * xs**3 * g3
+            num = det * x4 * (r * h0 + xs * h1) + nc * x2 * g2 + nd * x3 * g3
         elif order == 1:
-            num = det * (r * xs**3 * g3 + xs**4 * h0) + nc * xs * g1 + nd * xs**2 * g2
+            num = det * (r * x3 * g3 + x4 * h0) + nc * xs * g1 + nd * x2 * g2
         elif order == 2:
-            num = det * (r * xs**2 * g2 + xs**3 * g3) + nc * g0 + nd * xs * g1
+            num = det * (r * x2 * g2 + x3 * g3) + nc * g0 + nd * xs * g1
         else:
-            num = det * (r * xs * g1 + xs**2 * g2) + nc * mu * xs**3 * g3 + nd * g0
+            num = det * (r * xs * g1 + x2 * g2) + nc * mu * x3 * g3 + nd * g0
         return _safe_ratio(num, den)
 
     def _small_field_axis(
@@ -466,7 +469,7 @@ class ExactModel(Model):
         """
         lam = np.sqrt(np.sqrt(np.abs(mu.real)))  # μ = λ⁴ ≥ 0 on the axis; contiguous
         with np.errstate(invalid="ignore", divide="ignore"):  # a pole: see `bad`
-            *k, theta = _axis_coefficients(lam, self._dims)
+            *k, theta, at_tip = _axis_coefficients(lam, self._dims)
             for _ in range(order):
                 k = [-lam * k[0], lam * k[1], lam * k[3], -lam * k[2]]
         # exactly on a pole: infinity, not inf − inf
@@ -474,6 +477,17 @@ class ExactModel(Model):
         rhat = self._dims[0]
 
         def block(p: NDArray[np.intp], x: NDArray[np.float64]) -> NDArray[np.float64]:
+            if (x == 1.0).all():  # at the tip the basis is the coefficients' own e^{−λ}, cos, sin
+                eps, co, si = (v[p] for v in at_tip)
+                f = k[0][p] * eps
+                f += k[1][p]
+                f += k[2][p] * co
+                f += k[3][p] * si
+                if order == 0:
+                    f -= (rhat + 1.0) * theta[p]
+                elif order == 1:
+                    f -= theta[p]
+                return np.where(bad[p], np.inf, f)
             lp = lam[p]
             lx = lp * x
             f = np.exp(-lx)
@@ -1131,10 +1145,9 @@ def _scaled(z: Array, k: float) -> Array:
     return out
 
 
-def _axis_coefficients(
-    lam: NDArray[np.float64], dims: tuple[float, float, float, float]
-) -> tuple[NDArray[np.float64], ...]:
-    """(a, b, c, d, θ) of ``w = a e^{−λx̂} + b e^{−λ(1−x̂)} + c cos λx̂ + d sin λx̂`` per unit ũ.
+def _axis_coefficients(lam: NDArray[np.float64], dims: tuple[float, float, float, float]) -> Any:
+    """(a, b, c, d, θ) of ``w = a e^{−λx̂} + b e^{−λ(1−x̂)} + c cos λx̂ + d sin λx̂`` per unit ũ,
+    and (e^{−λ}, cos λ, sin λ): the basis at the tip, x̂ = 1.
 
     The boundary-value problem on s = jω (λ real) in closed form, no 5×5 solve: with θ = 1
     the root conditions ``w(0) = r̂, w'(0) = 1`` give a and d in terms of b and c, the tip
@@ -1156,7 +1169,8 @@ def _axis_coefficients(
     u1, b1, g1 = q * co - pe, 1.0 + e2 - ec, eps - si - co
     u2, b2, g2 = pe - q * si, 1.0 - e2 + es, si - eps - co
     u3, b3, g3 = -pe - q * co, 1.0 + e2 + ec, eps + si + co
-    M, J = m * lam, j * lam**3
+    lam2 = lam * lam
+    M, J = m * lam, j * (lam2 * lam)  # not lam**3: numpy's pow() costs as much as three exp
     ws, wm = 1.0 / (1.0 + M), 1.0 / (1.0 + J)
     a11, a12, r1 = (b3 + M * b0) * ws, (g3 + M * g0) * ws, -(u3 + M * u0) * ws
     a21, a22, r2 = (b2 - J * b1) * wm, (g2 - J * g1) * wm, -(u2 - J * u1) * wm
@@ -1165,13 +1179,12 @@ def _axis_coefficients(
     nc = a11 * r2 - r1 * a21
     na = r * det - eps * nb - nc
     nd = q * det - 2.0 * eps * nb - nc
-    lam2 = lam * lam
     # det × (hub torque per unit θ): r w'''(0) − w''(0) − ĥμ
     den = (
         r * lam2 * lam * (eps * nb - na - nd) - lam2 * (na + eps * nb - nc) - h * lam2 * lam2 * det
     )
     inv = 1.0 / den
-    return na * inv, nb * inv, nc * inv, nd * inv, det * inv
+    return na * inv, nb * inv, nc * inv, nd * inv, det * inv, (eps, co, si)
 
 
 def _chunked(
