@@ -274,3 +274,58 @@ def test_high_mode_shapes_are_orthonormal():
         + system.tip_inertia * np.outer(w1, w1)
     )
     np.testing.assert_allclose(mass, np.eye(6), atol=1e-9)
+
+
+# --------------------------------------------------------------- Newton in certified brackets
+@settings(max_examples=30, deadline=None)
+@given(strategies.systems(wide=True), st.sampled_from(["free", "clamped"]))
+def test_characteristic_slope_is_the_derivative(system, hub):
+    # against Richardson-extrapolated central differences of characteristic_one, on both
+    # branches (series below λ = 1.5, product forms above), steps kept inside one branch
+    from flexhub.exact.functions import SMALL_LAMBDA, characteristic_one, characteristic_one_slope
+
+    dims = system.dimensionless
+    lam = np.array([0.2, 0.7, 1.2, 1.45, 1.56, 2.3, 7.9, 31.0, 140.0])
+    f, d = characteristic_one_slope(lam, dims, hub)
+    np.testing.assert_allclose(f, characteristic_one(lam, dims, hub), rtol=1e-13, atol=0)
+    h = 1e-3 * np.minimum(1.0, np.abs(lam - SMALL_LAMBDA))
+
+    def cd(step):
+        return (
+            characteristic_one(lam + step, dims, hub) - characteristic_one(lam - step, dims, hub)
+        ) / (2 * step)
+
+    fd = (4 * cd(h / 2) - cd(h)) / 3
+    scale = np.abs(fd) + np.abs(f) / lam  # where f' happens to be near 0
+    assert np.all(np.abs(d - fd) <= 1e-6 * scale), np.abs(d - fd) / scale
+
+
+def test_newton_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
+    from flexhub.lti import roots
+    from flexhub.lti.roots import newton_brackets
+
+    finished = []
+    real = roots.refine_brackets
+    monkeypatch.setattr(
+        roots,
+        "refine_brackets",
+        lambda f, lo, up, **kw: finished.append(lo.size) or real(f, lo, up, **kw),
+    )
+
+    root = np.array([0.3, -2.0, 7.5])
+
+    def fd(x, k=1.0):
+        i = np.array([1, 0, 2])[np.searchsorted([-1.0, 3.0], x)]  # the bracket x is in
+        return np.arctan(x - root[i]), k / (1.0 + (x - root[i]) ** 2)
+
+    lo, up = np.array([-0.9, -40.0, 3.5]), np.array([2.9, -1.5, 400.0])
+    vals = (fd(lo)[0], fd(up)[0])
+    # Newton on arctan from far away overshoots out of the bracket: bisection takes over
+    got = newton_brackets(fd, lo, up, vals)
+    assert np.all(np.abs(got - root) <= 8 * np.abs(np.spacing(root))), got - root
+    assert finished == []  # Newton alone
+    # a derivative 100x too small: every step leaves or crawls; after max_steps the
+    # brackets go to refine_brackets, and the roots are still right
+    got = newton_brackets(lambda x: fd(x, 0.01), lo, up, vals, max_steps=3)
+    assert np.all(np.abs(got - root) <= 8 * np.abs(np.spacing(root))), got - root
+    assert finished == [3]  # all three were still open after three steps

@@ -430,6 +430,62 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     return out
 
 
+def characteristic_one_slope(
+    lam: NDArray[np.float64], dims: tuple[float, float, float, float], hub: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`characteristic_one` and its derivative in λ, for Newton's method on its roots.
+
+    Above λ = 1.5, with f = Σ pᵢ(λ) Tᵢ over the scaled terms Tᵢ of :func:`_real_terms`
+    (each the unscaled term times 2e^{−λ}): ``f′ = −f + Σ pᵢ′ Tᵢ + Σ pᵢ Dᵢ``, where the
+    derivatives of the unscaled terms are again the terms, ``(sh c + ch s)′ = 2 ch c``,
+    ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s`` and ``(sh s)′ = sh c + ch s``; the
+    same three transcendental calls a point give both. At and below, the Taylor polynomials
+    of :func:`tip_series` in μ = λ⁴ and ``d/dλ = 4λ³ d/dμ``. ``dims``: one system (floats).
+    """
+    lam = np.asarray(lam, dtype=float)
+    r, m, j, h = dims
+    t = _real_terms(lam)
+    e1, plus, minus, chc, shss = t
+    u = lam * lam
+    u2, l3 = u * u, u * lam
+    if hub == "free":
+        f = _df_real(lam, t, r, m, j, h)
+        p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
+        k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
+        pb, pc = lam * u * (w7 * u2 - p), lam * (1.0 - q * u2)  # the coefficients of plus, minus
+        pd, pe = u2 * (k8 * u2 - k4), u * (z6 * u2 - z)  # of ch·c, sh·s
+        d = (
+            -f
+            - 4.0 * h * l3 * (1.0 + 2.0 * j * m * u2) * e1
+            + (u * (7.0 * w7 * u2 - 3.0 * p) + pe) * plus
+            + (1.0 - 5.0 * q * u2 + pd) * minus
+            + (l3 * (8.0 * k8 * u2 - 4.0 * k4) + 2.0 * pb) * chc
+            + (lam * (6.0 * z6 * u2 - 2.0 * z) - 2.0 * pc) * shss
+        )
+    else:
+        f = _dc_real(lam, t, r, m, j, h)
+        jm = j * m
+        d = (
+            -f
+            + 4.0 * jm * l3 * e1
+            - 3.0 * j * u * plus
+            + (m + 1.0 - jm * u2) * minus
+            - (4.0 * jm + 2.0 * j) * l3 * chc
+            - 2.0 * m * lam * shss
+        )
+    small = lam <= SMALL_LAMBDA
+    if small.any():
+        c = np.asarray(
+            _tip_series_lists(tuple(float(v) for v in dims))[0 if hub == "clamped" else 1]
+        )
+        k = np.arange(1, c.size)
+        x = lam[small]
+        mu = (x * x) * (x * x)
+        f[small] = -2.0 * np.polynomial.polynomial.polyval(mu, c)
+        d[small] = -8.0 * (x * x * x) * np.polynomial.polynomial.polyval(mu, k * c[1:])
+    return f, d
+
+
 def characteristic_scaled(
     mu: Array, dims: tuple[float, float, float, float]
 ) -> tuple[Array, Array, Array]:

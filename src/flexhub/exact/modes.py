@@ -30,13 +30,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..lti.modal import ModalModel
-from ..lti.roots import refine_brackets
+from ..lti.roots import newton_brackets, refine_brackets
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
 from . import bvp
 from .functions import (
     SMALL_LAMBDA,
     characteristic_one,
+    characteristic_one_slope,
     characteristic_real,
     clamped_clamped_count,
 )
@@ -95,8 +96,11 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     if cells.size != top or not np.all(sg):
         return _isolated_by_counting(dims, n, hub, grid)
     i = cells[:n]
-    return refine_brackets(
-        lambda lam: _char(dims, lam, hub), grid[i], grid[i + 1], values=(g[i], g[i + 1])
+    return newton_brackets(
+        lambda lam: characteristic_one_slope(lam, dims, hub),
+        grid[i],
+        grid[i + 1],
+        values=(g[i], g[i + 1]),
     )
 
 

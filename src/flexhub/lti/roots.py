@@ -385,6 +385,53 @@ def refine_brackets(
     return out
 
 
+def newton_brackets(
+    fd: Callable[[FArray], tuple[FArray, FArray]],
+    lo: FArray,
+    up: FArray,
+    values: tuple[FArray, FArray],
+    max_steps: int = 30,
+) -> FArray:
+    """The simple root of f in each bracket [lo, up] by Newton's method kept in the bracket.
+
+    ``fd(x)`` returns ``(f(x), f′(x))``; ``values`` are f(lo), f(up), of opposite signs. The
+    first point is the regula falsi point of each bracket. At every step the sign of f(x)
+    moves one end of the bracket to x, so the root never leaves it; a Newton step that would
+    leave it, or is not finite, is a bisection instead. A root is done when its Newton step
+    is within 4 ulps of x: it is then x − step (near a simple root Newton's error is below
+    its step, which is there the rounding of f itself). Quadratic convergence: about five
+    evaluations from a cell of π/2, against eight or nine for :func:`refine_brackets`. Each
+    step evaluates only the brackets still open; any still open after ``max_steps`` (f′ far
+    from the truth, say) are finished by :func:`refine_brackets` on their brackets.
+    """
+    lo = np.array(lo, dtype=float)
+    up = np.array(up, dtype=float)
+    flo, fup = (np.array(v, dtype=float) for v in values)
+    out = np.empty(lo.shape)
+    act = np.arange(lo.size)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        x = (lo * fup - up * flo) / (fup - flo)
+        x = np.where((x > lo) & (x < up), x, 0.5 * (lo + up))
+        for _ in range(max_steps):
+            fx, dx = fd(x)
+            right = (fx > 0) == (flo > 0)  # the root is in (x, up]
+            lo, flo = np.where(right, x, lo), np.where(right, fx, flo)
+            up, fup = np.where(right, up, x), np.where(right, fup, fx)
+            step = fx / dx
+            xn = x - step
+            done = (np.abs(step) <= 4.0 * np.spacing(x)) | (fx == 0)
+            if np.count_nonzero(done):
+                out[act[done]] = np.where(fx[done] == 0, x[done], xn[done])
+                keep = ~done
+                if not np.count_nonzero(keep):
+                    return out
+                act, lo, up, flo, fup = act[keep], lo[keep], up[keep], flo[keep], fup[keep]
+                x, xn = x[keep], xn[keep]
+            x = np.where((xn > lo) & (xn < up), xn, 0.5 * (lo + up))
+    out[act] = refine_brackets(lambda z: fd(z)[0], lo, up, values=(flo, fup))
+    return out
+
+
 def unique(roots: CArray) -> CArray:
     """Roots ordered by modulus, with near-duplicates (within 1e-8 relative) merged."""
     if roots.size == 0:
