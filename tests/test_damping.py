@@ -97,7 +97,12 @@ def test_damped_poles_are_zeros_of_the_mpmath_determinant(name):
     for p in poles:
         with mp.workdps(30):
             det = lambda s: damped_bvp_mp(system, s, digits=30, solve=False)[2]  # noqa: E731
-            root = mp.findroot(det, mp.mpc(p) * (1 + 1e-6))
+            start = mp.mpc(p) * (1 + 1e-6)
+            # mpmath's own check is absolute (|det|² below 1e-33 at 30 digits), which a
+            # determinant of size 5e9 can miss by one rounding of the start; judge the zero
+            # against the determinant's size a millionth away instead
+            root = mp.findroot(det, start, verify=False)
+            assert abs(det(root)) <= 1e-20 * abs(det(start))
         assert abs(complex(root) - p) < 1e-11 * abs(p)
 
 
