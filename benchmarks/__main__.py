@@ -151,7 +151,17 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     zs = lam * np.exp(0.3j)
     t_cfloor = timeit(lambda: (np.exp(-zs), np.exp(1j * zs)), repeat)
     s_c = 1j * big * np.exp(-0.6j)  # |s| as on the axis, 0.6 rad into the left half-plane
-    t_cbig = timeit(lambda: exact.hub_angle(s_c), repeat)
+
+    def with_kernels_c() -> Any:
+        compiled.use(True)
+        try:
+            return exact.hub_angle(s_c)
+        finally:
+            compiled.use(None)
+
+    ck = [with_kernels_c] if kernels else []
+    c_diff = float(np.max(np.abs(with_kernels_c() / exact.hub_angle(s_c) - 1))) if kernels else None
+    t_cbig, *t_ckern = timeit_side(lambda: exact.hub_angle(s_c), *ck, repeat=repeat)
     return {
         "scipy_signal_points_per_s": n / t_sig,
         "floor_ns_per_point": 1e9 * t_floor / big.size,
@@ -168,6 +178,8 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "big_points": sizes["frf_big"],
         "compiled_ns_per_point": 1e9 * t_kern[0] / big.size if t_kern else None,
         "compiled_rel_diff": compiled_diff,
+        "complex_compiled_ns_per_point": 1e9 * t_ckern[0] / big.size if t_ckern else None,
+        "complex_compiled_max_rel_diff": c_diff,
     }
 
 
@@ -480,6 +492,17 @@ def markdown(res: dict[str, Any]) -> str:
         f"| 1. θ/u at complex s, {f['big_points']} points | {f['complex_ns_per_point']:.0f} ns "
         f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns) | | "
         f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
+        *(
+            [
+                f"| 1. same, compiled kernels | {f['complex_compiled_ns_per_point']:.0f} ns a "
+                "point (within the rounding of the numpy path's expression; largest relative "
+                f"difference {f['complex_compiled_max_rel_diff']:.1e}) | | "
+                f"{f['complex_compiled_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}×"
+                " floor |"
+            ]
+            if f.get("complex_compiled_ns_per_point")
+            else []
+        ),
     ]
     mo = res["modes"]
     for n, t in mo["exact_seconds"].items():

@@ -127,3 +127,72 @@ def test_asked_for_without_numba_says_how_to_install(monkeypatch):
             ExactModel().hub_angle(1j * np.array([1.0, 10.0]))
     finally:
         compiled.use(None)
+
+
+class _Mag:
+    """An expression evaluated in magnitudes: |a ± b| → |a| + |b|, |ab| → |a||b|. What a
+    floating-point evaluation of the same expression can be off by is a small multiple of
+    the unit roundoff times this value."""
+
+    def __init__(self, v):
+        self.v = np.abs(v.v if isinstance(v, _Mag) else v)
+
+    def __add__(self, o):
+        return _Mag(self.v + _Mag(o).v)
+
+    __radd__ = __sub__ = __rsub__ = __add__
+
+    def __mul__(self, o):
+        return _Mag(self.v * _Mag(o).v)
+
+    __rmul__ = __mul__
+
+    def __neg__(self):
+        return self
+
+
+def _rounding_bound(lam, dims):
+    """The magnitude evaluation of characteristic_complex's expression (as written there)."""
+    from flexhub.exact.functions import _dc_real, _df_real
+
+    E, F = _Mag(np.exp(-lam)), _Mag(np.exp(1j * lam))
+    E2, F2 = E * E, F * F
+    chs, shs, cs, ss = 1.0 + E2, 1.0 - E2, 1.0 + F2, 1.0 - F2
+    shc, chs_ = shs * cs, chs * ss
+    t = (4.0 * E * F, shc + chs_, shc - chs_, chs * cs, shs * ss)
+    m = _Mag(lam)
+    return _dc_real(m, t, *dims).v, _df_real(m, t, *dims).v
+
+
+def test_characteristic_at_complex_s_within_rounding_of_the_numpy_path(both):
+    from flexhub.exact.functions import canonical_lambda, characteristic_complex
+
+    for system in (HubBeam.paper(), HubBeam.paper().replace(tip_mass=0.0, hub_radius=0.0)):
+        dims = system.dimensionless
+        r = np.geomspace(1.5, 3e3, 4001)
+        ang = np.linspace(-3.1, 3.1, 4001)
+        lam, _ = canonical_lambda(r**4 * np.exp(1j * ang))
+        (dc0, df0), (dc1, df1) = both(
+            lambda dims=dims, lam=lam: (
+                compiled.characteristic_complex(lam, dims)
+                if compiled.wanted()
+                else characteristic_complex(lam, *dims)
+            )
+        )
+        bc, bf = _rounding_bound(lam, dims)
+        assert np.all(np.abs(dc1 - dc0) <= 64 * U * bc)
+        assert np.all(np.abs(df1 - df0) <= 64 * U * bf)
+
+
+def test_theta_u_at_complex_s_compiled_against_mpmath(both):
+    system = HubBeam.paper()
+    ex = ExactModel(system)
+    w0 = system.frequency_scale
+    s = (
+        np.array([0.3, 1.6, 7.3, 40.0, 900.0]) ** 2
+        * w0
+        * np.exp(1j * np.array([0.4, 2.0, -1.0, 2.9, 1.2]))
+    )
+    _, got = both(lambda: ex.hub_angle(s))
+    want = np.array([reference(system, v)["theta"] for v in s])
+    np.testing.assert_allclose(got, want, rtol=1e-11)

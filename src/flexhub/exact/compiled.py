@@ -1,13 +1,18 @@
-"""Optional compiled kernels for long sweeps on s = jω (numba: ``pip install 'flexhub[fast]'``).
+"""Optional compiled kernels for long sweeps of θ/u (numba: ``flexhub[fast]``).
 
-The numpy paths of θ/u and of the fields on s = jω spend about as long on their ~40
-elementwise multiply-adds (one pass over memory each) as on the three transcendental calls
-they need. A kernel here does that arithmetic in one pass over the points, *after* numpy has
-computed the transcendental values (e^{−λ}, cos λ, sin λ, ...). It performs the same IEEE
+The numpy path of θ/u on s = jω spends about as long on its ~40 elementwise multiply-adds
+(one pass over memory each) as on the three transcendental calls it needs. The kernel here
+does that arithmetic in one pass over the points, *after* numpy has computed the
+transcendental values (e^{−λ}, cos λ, sin λ). Above λ = 1.5 it performs the same IEEE
 operations in the same order as the numpy path (the scalar formulas are the numpy path's own
 functions, compiled; no fastmath, so nothing is reassociated or fused into an FMA), so its
-results are the numpy path's **bit for bit** on any machine: a test holds them equal with
-``array_equal``.
+values are the numpy path's **bit for bit**: a test holds them equal with
+``array_equal``. On the series range (λ ≤ 1.5) it sums the same two polynomials by Horner's
+rule where the numpy path takes a matrix product: there the two agree within the rounding
+bound of a ten-term sum, which a test checks. At complex s (λ in the canonical sector) a
+second kernel does the arithmetic of the characteristic functions on numpy's e^{−λ} and
+e^{iλ}, within the expression's rounding bound (numpy's complex multiply may fuse a
+multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
@@ -122,7 +127,27 @@ def _hub_jw(
         out[i] = (scale * det) / dp if dp != 0 else -math.inf
 
 
-_SOURCES = {"hub_jw": _hub_jw}
+def _char_complex(
+    lam: Any, E: Any, F: Any, r: Any, m: Any, j: Any, h: Any, dc: Any, df: Any
+) -> None:
+    for i in range(lam.size):
+        # characteristic_complex at one point, on numpy's e^{−λ} and e^{iλ}
+        e = E[i]
+        f = F[i]
+        E2 = e * e
+        F2 = f * f
+        chs = 1.0 + E2
+        shs = 1.0 - E2
+        cs = 1.0 + F2
+        ss = 1j * (1.0 - F2)
+        shc = shs * cs
+        chs_ = chs * ss
+        t = (4.0 * e * f, shc + chs_, shc - chs_, chs * cs, shs * ss)
+        dc[i] = _DC(lam[i], t, r, m, j, h)
+        df[i] = _DF(lam[i], t, r, m, j, h)
+
+
+_SOURCES = {"hub_jw": _hub_jw, "char_complex": _char_complex}
 
 
 def _kernel(name: str) -> Any:
@@ -167,3 +192,20 @@ def hub_angle_jw(
     cdet, cden = (np.ascontiguousarray(v) for v in coef)
     _kernel("hub_jw")(w, lam, e, c, s, *dims, scale, wref, cdet, cden, inertia, SMALL_LAMBDA, out)
     return out
+
+
+def characteristic_complex(
+    lam: NDArray[np.complex128], dims: tuple[float, float, float, float]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """:func:`flexhub.exact.functions.characteristic_complex` (λ in the canonical sector).
+
+    The same formulas on numpy's e^{−λ} and e^{iλ}; numpy's complex multiply rounds
+    differently from a scalar one (it may fuse a multiply-add), so the two agree within the
+    rounding bound of the expression (a test evaluates that bound), not bit for bit.
+    """
+    lam = np.ascontiguousarray(lam, dtype=complex).reshape(-1)
+    E = np.exp(-lam)
+    F = np.exp(1j * lam)
+    dc, df = np.empty(lam.shape, dtype=complex), np.empty(lam.shape, dtype=complex)
+    _kernel("char_complex")(lam, E, F, *dims, dc, df)
+    return dc, df

@@ -264,7 +264,10 @@ class ExactModel(Model):
             out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
             lam, flip = canonical_lambda(mu[large])
-            dc, df = characteristic_complex(lam, *self._dims)
+            if compiled.wanted():
+                dc, df = compiled.characteristic_complex(lam, self._dims)
+            else:
+                dc, df = characteristic_complex(lam, *self._dims)
             g = _safe_ratio(scale * dc, df)
             out[large] = np.where(flip, g.conj(), g)
         if huge.any():
