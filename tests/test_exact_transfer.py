@@ -305,3 +305,27 @@ def test_fields_on_an_exact_pole_are_complex_infinity(monkeypatch):
         for s in (100j, 1e-300 + 100j):
             for f in (m.deflection(s, [1.0, 4.0]), m.slope(s, 2.0), m.bending_moment(s, 1.0)):
                 assert np.all(np.isinf(np.real(f))) and not np.isnan(f).any()
+
+
+def test_canonical_lambda_from_z_with_one_square_root():
+    # λ⁴ = μ = −z² in the sector 0 ≤ arg λ ≤ π/4, as canonical_lambda gives it from μ (two
+    # square roots); s and conj(s) meet at the same λ bit for bit, signed zeros included
+    from flexhub.exact.functions import canonical_lambda, canonical_lambda_of
+
+    rng = np.random.default_rng(7)
+    z = (rng.normal(size=20000) + 1j * rng.normal(size=20000)) * 10 ** rng.uniform(-8, 8, 20000)
+    edges = [complex(a, b) for a in (0.0, -0.0, 2.5, -2.5) for b in (0.0, -0.0, 1.5, -1.5)]
+    z = np.concatenate([z, edges])
+    flip = np.signbit((-(z * z)).imag)
+    lam = canonical_lambda_of(z, flip)
+    ref, ref_flip = canonical_lambda(-(z * z))
+    np.testing.assert_array_equal(flip, ref_flip)
+    ok = np.abs(z) > 0
+    assert np.all(np.abs(lam[ok] - ref[ok]) <= 4 * np.finfo(float).eps * np.abs(ref[ok]))
+    ang = np.angle(lam[ok])
+    assert np.all((ang >= 0) & (ang <= np.pi / 4 + 1e-15))
+    mu = (lam * lam) ** 2  # λ⁴ is μ itself, or its conjugate where flipped
+    want = np.where(flip, -(z * z).conj(), -(z * z))
+    np.testing.assert_allclose(mu[ok], want[ok], rtol=1e-14)
+    zc = z.conj()
+    np.testing.assert_array_equal(canonical_lambda_of(zc, np.signbit((-(zc * zc)).imag)), lam)

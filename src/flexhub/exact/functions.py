@@ -129,6 +129,22 @@ def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:
     return np.sqrt(np.sqrt(np.where(flip, mu.conj(), mu))), flip
 
 
+def canonical_lambda_of(z: Array, flip: NDArray[np.bool_]) -> Array:
+    """:func:`canonical_lambda` of μ = −z² (z = s/ω_ref), with one square root instead of two.
+
+    ``flip`` is :func:`canonical_lambda`'s (the sign bit of Im μ). After it, ``√μ = ±i z``
+    exactly (a swap of parts and a sign, no rounding): the one of the two in the closed first
+    quadrant, so that λ = √(±i z) is in the sector 0 ≤ arg λ ≤ π/4. The choice goes by the
+    sign bit of Re z (a −0 counts as negative) and s, conj(s) still meet at the same λ.
+    """
+    zf = np.where(flip, z.conj(), z)
+    pos = ~np.signbit(zf.real)
+    q = np.empty(zf.shape, dtype=complex)
+    q.real = np.where(pos, -zf.imag, zf.imag)
+    q.imag = np.where(pos, zf.real, -zf.real)
+    return np.sqrt(q)
+
+
 def _coefficients(
     lam: NDArray[Any], rhat: float, mhat: Any, jhat: Any, hhat: Any
 ) -> tuple[tuple[NDArray[Any], ...], tuple[NDArray[Any], ...]]:

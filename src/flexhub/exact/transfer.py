@@ -77,6 +77,7 @@ from .damped import Damping
 from .functions import (
     SMALL_LAMBDA,
     canonical_lambda,
+    canonical_lambda_of,
     characteristic_complex,
     characteristic_scaled,
     hub_ratio_real,
@@ -102,10 +103,13 @@ class DampedSystemWarning(UserWarning):
 
 
 def _safe_ratio(num: Array, den: Array) -> Array:
+    """``num/den``, complex infinity where ``den`` is 0 (one division where it never is)."""
+    zero = den == 0
+    if not zero.any():
+        out: Array = num / den
+        return out
     out = np.full(np.broadcast_shapes(num.shape, den.shape), complex(np.inf, 0.0))
-    nb, db = np.broadcast_arrays(num, den)
-    ok = db != 0
-    out[ok] = nb[ok] / db[ok]
+    np.divide(num, den, out=out, where=~zero)
     return out
 
 
@@ -157,12 +161,17 @@ class ExactModel(Model):
     def __repr__(self) -> str:
         return f"ExactModel({self.system!r})"
 
+    def _z_huge(self, s: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """z = s/ω_ref (each part scaled: no complex division), and where |λ| > 1e30 (there
+        z is set to 0, unused)."""
+        with np.errstate(over="ignore", invalid="ignore"):  # |s| near 1e308, ω_ref < 1
+            z = real_scale(s, 1.0 / self._wref)
+        huge = np.abs(z) > _HUGE_Z
+        return np.where(huge, 0.0, z), huge
+
     def _mu_huge(self, s: Array) -> tuple[Array, NDArray[np.bool_]]:
         """μ = −(s/ω_ref)², and where |λ| > 1e30 (there μ is set to 0, unused)."""
-        with np.errstate(over="ignore", invalid="ignore"):  # |s| near 1e308, ω_ref < 1
-            z = s / self._wref
-        huge = np.abs(z) > _HUGE_Z
-        z = np.where(huge, 0.0, z)
+        z, huge = self._z_huge(s)
         return -(z * z), huge
 
     # ------------------------------------------------------------------ small-|λ| pieces
@@ -244,7 +253,8 @@ class ExactModel(Model):
                 if not small.all():
                     r[~small] = self._hub_angle_axis(lam[~small])
                 return r.astype(np.complex128)
-        mu, huge = self._mu_huge(sa)
+        z, huge = self._z_huge(sa)
+        mu = -(z * z)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
         small = amu <= SMALL_LAMBDA**4
@@ -263,7 +273,8 @@ class ExactModel(Model):
         if axis.any():
             out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
-            lam, flip = canonical_lambda(mu[large])
+            flip = np.signbit(mu[large].imag)  # as canonical_lambda decides
+            lam = canonical_lambda_of(z[large], flip)
             if compiled.wanted():
                 dc, df = compiled.characteristic_complex(lam, self._dims)
             else:
