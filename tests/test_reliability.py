@@ -172,6 +172,23 @@ def test_s_equal_zero_is_complex_infinity_in_every_model():
         assert g == complex(np.inf, 0.0), m.name
 
 
+def test_a_modal_model_on_its_own_pole_is_complex_infinity():
+    # ω exactly a natural frequency of a modal model (assumed modes, finite elements): the
+    # denominator ω_k² − ω² is exactly 0; θ/u is inf + 0j, with no NaN and no warning
+    from flexhub import AssumedModesModel, FiniteElementModel
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        models = [AssumedModesModel(HubBeam.paper(), 8), FiniteElementModel(HubBeam.paper(), 8)]
+    for m in models:
+        w = m.modal.omega  # its own modal form answers θ/u
+        s = 1j * np.concatenate([w[:2], [0.5 * w[0]]])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            g = m.hub_angle(s)
+        assert np.all(g[:2] == complex(np.inf, 0.0)) and np.isfinite(g[2]), (m.name, g)
+
+
 def test_frf_json_is_strict_at_a_pole():
     for method in ("exact", "assumed-modes", "fem"):
         proc = run("frf", "--omega", "0,1", "--output", "hub", "--method", method, "--json")

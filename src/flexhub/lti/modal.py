@@ -161,6 +161,20 @@ class ModalModel(Model):
         w = self.omega
         zeta = np.asarray(self.damping, dtype=float)
         sv = s[..., None]
+        if s.size and not s.real.any() and not zeta.any():
+            # undamped on s = jω, the FRF case: den = ω_k² − ω² is real; only where ω² could
+            # overflow (|ω| > 1e150) or a pole is hit exactly is anything special
+            om = s.imag
+            if np.abs(om).max() <= 1e150:
+                den = w**2 - (om * om)[..., None]
+                out = np.full(den.shape, complex(np.inf, 0.0))
+                nz = den != 0
+                out.real[nz] = 1.0 / den[nz]
+                if nz.all():
+                    out.imag = 0.0
+                else:
+                    out.imag[nz] = 0.0
+                return out
         a = np.abs(sv)
         big = a > 1.0
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -177,7 +191,10 @@ class ModalModel(Model):
 
     def hub_angle(self, s: ArrayLike) -> NDArray[np.complex128]:
         sa = check_s(s)
-        flex = (self.theta**2 * self._inv_den(sa)).sum(axis=-1)
+        inv, t2 = self._inv_den(sa), self.theta**2
+        # part by part (θ² is real): exactly on a pole inf·θ², not the inf·0 = NaN of a
+        # complex product
+        flex = _pack((inv.real * t2).sum(axis=-1), (inv.imag * t2).sum(axis=-1))
         out = real_scale(inverse_square(sa), 1.0 / self.rigid_inertia) + flex
         if self._static is not None:
             out = out + self._static("hub_angle", None)
