@@ -155,26 +155,29 @@ class ModalModel(Model):
     def _inv_den(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """``1/(s² + 2ζω_k s + ω_k²)``, shape ``s.shape + (n,)``: no overflow at any finite s.
 
-        For |s| > 1 it is ``(1/|s|²)/(u² + 2ζω u/|s| + ω²/|s|²)`` with u = s/|s|, each part
-        bounded (1/|s|² may underflow to 0, correctly). Exactly on a pole: complex infinity.
+        Where every |s| ≤ 1e150 (|s|² cannot overflow) it is the direct form, real on s = jω
+        without damping. Otherwise, for |s| > 1, ``(1/|s|²)/(u² + 2ζω u/|s| + ω²/|s|²)`` with
+        u = s/|s|, each part bounded (1/|s|² may underflow to 0, correctly). Exactly on a pole:
+        complex infinity.
         """
         w = self.omega
         zeta = np.asarray(self.damping, dtype=float)
         sv = s[..., None]
-        if s.size and not s.real.any() and not zeta.any():
-            # undamped on s = jω, the FRF case: den = ω_k² − ω² is real; only where ω² could
-            # overflow (|ω| > 1e150) or a pole is hit exactly is anything special
-            om = s.imag
-            if np.abs(om).max() <= 1e150:
-                den = w**2 - (om * om)[..., None]
-                out = np.full(den.shape, complex(np.inf, 0.0))
-                nz = den != 0
-                out.real[nz] = 1.0 / den[nz]
-                if nz.all():
-                    out.imag = 0.0
-                else:
-                    out.imag[nz] = 0.0
+        if s.size and np.abs(s).max() <= 1e150:
+            # |s|² cannot overflow: the direct form, in real arithmetic where it is real
+            # (undamped on s = jω, the FRF case); complex infinity exactly on a pole
+            if not s.real.any() and not zeta.any():
+                om = s.imag
+                rden = w**2 - (om * om)[..., None]
+                out = np.zeros(rden.shape, dtype=complex)
+                nz = rden != 0
+                out.real[nz] = 1.0 / rden[nz]
+                out.real[~nz] = np.inf
                 return out
+            den = sv * sv + 2.0 * zeta * w * sv + w**2
+            out = np.full(den.shape, complex(np.inf, 0.0))
+            np.divide(1.0, den, out=out, where=den != 0)
+            return out
         a = np.abs(sv)
         big = a > 1.0
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
