@@ -302,8 +302,9 @@ class GSS:
     ) -> CArray:
         """The six states by RK45 integration of Eq. 14 with the conditions of Eq. 13.
 
-        Shooting: the response is linear in (z₅(0), z₆(0)), so three integrations from 0 to L
-        fix them from the tip conditions, and a fourth gives the states at x.
+        Shooting: the response is linear in (z₅(0), z₆(0)), so the forced solution and the two
+        homogeneous ones, integrated together from 0 to L in one RK45 run, give the states
+        at every x once the tip conditions fix the combination.
         """
         sa = np.asarray(s, dtype=complex)
         xa = check_x(self.system, x)
@@ -325,36 +326,37 @@ class GSS:
         beta = complex(self.beta(s))
         alpha, gamma = (complex(v) for v in self.alpha_gamma(s))
 
-        def rhs(xx: float, z: CArray, forced: float) -> CArray:
-            dz = A @ z
-            dz[5] += forced * (-beta * (xx + r) * theta)
+        def rhs(xx: float, z: CArray) -> CArray:
+            # three solutions side by side: the forced one from rest, and the homogeneous
+            # ones from z₅(0) = 1 and from z₆(0) = 1
+            dz = (A @ z.reshape(6, 3)).reshape(-1)
+            dz[15] += -beta * (xx + r) * theta  # the torque term of z₆′, forced column only
             return dz
 
-        def run(z0: CArray, forced: float, xs: NDArray[np.float64] | None = None) -> CArray:
-            sol = solve_ivp(
-                rhs, (0.0, L), z0, method="RK45", rtol=rtol, atol=atol, t_eval=xs, args=(forced,)
-            )
-            return sol.y
-
-        e5, e6 = np.zeros(6, complex), np.zeros(6, complex)
-        e5[4], e6[5] = 1.0, 1.0
-        zp = run(np.zeros(6, complex), 1.0)[:, -1]
-        z5 = run(e5, 0.0)[:, -1]
-        z6 = run(e6, 0.0)[:, -1]
+        z0 = np.zeros((6, 3), dtype=complex)
+        z0[4, 1] = z0[5, 2] = 1.0
+        order = np.argsort(x)
+        xs = x[order]
+        n = xs.size
+        if n == 0 or xs[-1] < L:  # the tip conditions need the states at L
+            xs = np.append(xs, L)
+        # one integration of the three (RK45 picks its steps for all of them at once); the
+        # response is linear in (z₅(0), z₆(0)), so the tip conditions fix the combination
+        sol = solve_ivp(
+            rhs, (0.0, L), z0.reshape(-1), method="RK45", rtol=rtol, atol=atol, t_eval=xs
+        )
+        ys = sol.y.reshape(6, 3, -1)
+        zp, z5, z6 = ys[:, 0], ys[:, 1], ys[:, 2]
 
         def tip(z: CArray, th: complex) -> tuple[complex, complex]:
             return (z[4] + alpha * (z[3] + th), z[5] - gamma * (z[2] + (r + L) * th))
 
-        c0 = tip(zp, theta)
-        c5, c6 = tip(z5, 0.0), tip(z6, 0.0)
+        c0 = tip(zp[:, -1], theta)
+        c5, c6 = tip(z5[:, -1], 0.0), tip(z6[:, -1], 0.0)
         M = np.array([[c5[0], c6[0]], [c5[1], c6[1]]])
         a, b = np.linalg.solve(M, -np.array(c0))
-        z0 = a * e5 + b * e6
-        order = np.argsort(x)
-        xs = x[order]
-        ys = run(z0, 1.0, xs)
         out = np.empty((6, x.size), dtype=complex)
-        out[:, order] = ys
+        out[:, order] = (zp + a * z5 + b * z6)[:, :n]
         return out
 
     # --------------------------------------------------------------- Eqs. 31–33
