@@ -180,6 +180,28 @@ def test_rigid_and_high_frequency_limits():
     np.testing.assert_allclose(m.hub_angle(s), (1 / s) ** 2 / p.hub_inertia, rtol=1e-4)
 
 
+def test_beyond_lambda_1e30_only_the_hub_moves_on_and_off_the_axes():
+    # |s| above 1e60 ω_ref: θ = 1/(I_hub s²), ȳ = −(r + x)θ, ȳ' = −θ, M = 0, complex off the
+    # axes. Before, off the axes the imaginary part was dropped (θ/u was 0), and a block of
+    # such frequencies alone got the static deflection (the series at μ = 0)
+    p = HubBeam.paper()
+    m = ExactModel(p)
+    x = np.array([0.0, 2.0, p.length])
+    for s in (
+        np.array([1e61j, 1e70 * (1 + 1j), -3e80 + 1e79j, 1e100]),
+        np.array([1e70 - 2e70j, 10j]),
+    ):
+        big = np.abs(s) > 1e30
+        theta = np.where(big, 1.0 / (p.hub_inertia * s * s + 0j), m.hub_angle(s))
+        np.testing.assert_allclose(m.hub_angle(s)[big], theta[big], rtol=1e-12)
+        got = m.deflection(s[:, None], x[None, :])[big]
+        want = (-(p.hub_radius + x[None, :]) * theta[:, None])[big]
+        want[:, 0] = 0.0  # clamped at the root
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(m.slope(s, 2.0)[big], -theta[big], rtol=1e-12)
+        assert np.all(m.bending_moment(s, 2.0)[big] == 0)
+
+
 def test_infinity_at_zero_and_no_nan_anywhere():
     m = ExactModel()
     with warnings.catch_warnings():

@@ -257,7 +257,7 @@ class ExactModel(Model):
         mu = -(z * z)
         amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
-        small = amu <= SMALL_LAMBDA**4
+        small = (amu <= SMALL_LAMBDA**4) & ~huge  # huge points carry μ = 0
         large = ~(small | huge)
         axis = large & (sa.real == 0)
         large &= ~axis
@@ -283,7 +283,7 @@ class ExactModel(Model):
             out[large] = np.where(flip, g.conj(), g)
         if huge.any():
             out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
-        return _real_on_axes(out, mu)
+        return _real_on_axes(out, sa)
 
     def characteristic(self, s: ArrayLike) -> tuple[Array, Array, Array]:
         """The clamped- and free-hub characteristic functions at complex ``s``, scaled.
@@ -396,10 +396,10 @@ class ExactModel(Model):
             huge = z > _HUGE_Z
             mu = np.where(huge, 0.0, z)
             mu *= mu
-            small = mu <= SMALL_LAMBDA**4
+            small = (mu <= SMALL_LAMBDA**4) & ~huge  # huge points carry μ = 0
         else:
             mu, huge = self._mu_huge(sf)
-            small = np.abs(mu) <= SMALL_LAMBDA**4
+            small = (np.abs(mu) <= SMALL_LAMBDA**4) & ~huge
         large = ~(small | huge)
         steps: list[tuple[NDArray[np.bool_], Callable[..., NDArray[Any]]]]
         if axis:
@@ -425,7 +425,7 @@ class ExactModel(Model):
             out[sel] = val.real if axis else val
         if axis:
             return out.astype(np.complex128)
-        return _real_on_axes(out, mu[inv])
+        return _real_on_axes(out, sf[inv])
 
     def _small_field(
         self,
@@ -1214,9 +1214,13 @@ def _chunked(
     return np.concatenate(parts)
 
 
-def _real_on_axes(g: Array, mu: Array) -> Array:
-    """On real μ (s real or on the jω axis) the exact answer is real: drop rounding noise."""
-    return np.where(mu.imag == 0, g.real + 0j, g)
+def _real_on_axes(g: Array, s: Array) -> Array:
+    """For s real or on the jω axis (μ real) the exact answer is real: drop rounding noise.
+
+    Decided on s itself, not on the μ computed from it: μ is set to 0 where |λ| > 1e30 (the
+    hub-only limit 1/(I s²), complex off the axes, whose imaginary part was dropped).
+    """
+    return np.where((s.real == 0) | (s.imag == 0), g.real + 0j, g)
 
 
 def _galerkin_poles(system: HubBeam, n: int, hub: Hub) -> CArray:
