@@ -46,6 +46,8 @@ OPTIONAL = {
 DEFERRED = {
     ("lti.statespace", "scipy"): "scipy.linalg (0.2 s to import) only realises a state space; "
     "the exact model's transfer functions, modes and responses never need it",
+    ("exact.gss", "scipy"): "scipy.integrate (0.45 s to import, half of the CLI's start) only "
+    "runs the RK45 check of Figs. 2-3; the CLI imports gss for the figures' types",
 }
 # (importing module, imported module): why it is imported inside a function (or only under
 # TYPE_CHECKING, for annotations): each breaks a real cycle, as python-control's

@@ -35,7 +35,6 @@ from math import factorial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from ..model import check_x
 from ..system import HubBeam
@@ -342,6 +341,8 @@ class GSS:
             xs = np.append(xs, L)
         # one integration of the three (RK45 picks its steps for all of them at once); the
         # response is linear in (z₅(0), z₆(0)), so the tip conditions fix the combination
+        from scipy.integrate import solve_ivp  # 0.45 s to import: only this check needs it
+
         sol = solve_ivp(
             rhs, (0.0, L), z0.reshape(-1), method="RK45", rtol=rtol, atol=atol, t_eval=xs
         )
