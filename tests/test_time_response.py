@@ -381,3 +381,19 @@ def test_a_slow_mode_with_a_ramp_falls_back_to_the_series():
         _factorised_output(lam[1:], [Piece(0.0, 1.0, (0.0, 1.0))], sig, w[:, 1:], w[:, 1:])
         is not None
     )
+
+
+def test_moments_at_beta_zero_are_the_polynomial_integrals():
+    # I_j = ∫₀^σ v^j e^{βv} dv at β = 0 (a constant or polynomial torque's rigid part): the
+    # closed form σ^{j+1}/(j+1), against quadrature and against the series route at β = 1e-300
+    from scipy.integrate import quad
+
+    from flexhub.lti.time_response import _moments
+
+    sig = np.array([0.0, 0.3, 2.0, 7.5])
+    got = _moments(3, np.zeros(sig.size), sig)
+    near = _moments(3, np.full(sig.size, 1e-300 + 0j), sig)
+    for j in range(4):
+        want = [quad(lambda v, j=j: v**j, 0.0, s)[0] for s in sig]
+        np.testing.assert_allclose(got[j], want, rtol=1e-13, atol=0)
+        np.testing.assert_allclose(got[j], near[j], rtol=1e-15, atol=0)

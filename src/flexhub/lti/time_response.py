@@ -218,6 +218,12 @@ def _rigid(pieces: list[Piece], sigma: FArray) -> tuple[FArray, FArray]:
 def _moments(jmax: int, beta: CArray, sigma: FArray) -> list[CArray]:
     """``I_j = ∫₀^σ v^j e^{βv} dv`` for j = 0..jmax, broadcasting β and σ."""
     b, s = np.broadcast_arrays(np.asarray(beta, dtype=complex), np.asarray(sigma, dtype=float))
+    if not b.any():  # β = 0 (a polynomial torque's rigid-body part): I_j = σ^{j+1}/(j+1)
+        pw, out0 = np.array(s, dtype=float), []
+        for j in range(jmax + 1):
+            out0.append((pw / (j + 1)).astype(complex))
+            pw = pw * s
+        return out0
     z = b * s
     small = np.abs(z) <= 1.0
     out = [np.empty(b.shape, dtype=complex) for _ in range(jmax + 1)]
