@@ -164,24 +164,29 @@ def _rounding_bound(lam, dims):
     return _dc_real(m, t, *dims).v, _df_real(m, t, *dims).v
 
 
-def test_characteristic_at_complex_s_within_rounding_of_the_numpy_path(both):
-    from flexhub.exact.functions import canonical_lambda, characteristic_complex
+def test_theta_u_products_at_complex_s_within_rounding_of_the_numpy_path(both):
+    # the kernels' θ/u above |λ| = 1.5 against the numpy path's, within the rounding bound of
+    # the expressions (evaluated in magnitudes) carried through the ratio scale·Δ_c/Δ_f
+    from flexhub.exact.functions import canonical_lambda_of, characteristic_complex
 
     for system in (HubBeam.paper(), HubBeam.paper().replace(tip_mass=0.0, hub_radius=0.0)):
+        ex = ExactModel(system)
         dims = system.dimensionless
-        r = np.geomspace(1.5, 3e3, 4001)
-        ang = np.linspace(-3.1, 3.1, 4001)
-        lam, _ = canonical_lambda(r**4 * np.exp(1j * ang))
-        (dc0, df0), (dc1, df1) = both(
-            lambda dims=dims, lam=lam: (
-                compiled.characteristic_complex(lam, dims)
-                if compiled.wanted()
-                else characteristic_complex(lam, *dims)
-            )
-        )
+        r = np.geomspace(1.5, 3e3, 4001) ** 2  # |z| = |λ|²
+        z = r * np.exp(1j * np.linspace(-3.1, 3.1, r.size))
+        flip = np.signbit((-(z * z)).imag)
+        g0, g1 = both(lambda ex=ex, z=z, flip=flip: ex._hub_products(z, -(z * z)))
+        lam = canonical_lambda_of(z, flip)
+        dc, df = characteristic_complex(lam, *dims)
         bc, bf = _rounding_bound(lam, dims)
-        assert np.all(np.abs(dc1 - dc0) <= 64 * U * bc)
-        assert np.all(np.abs(df1 - df0) <= 64 * U * bf)
+        scale = system.length / system.bending_stiffness
+        g = np.abs(dc / df)
+        # observed up to 3 units; 16 leaves room for another machine's rounding
+        bound = 16 * U * scale * (bc / np.abs(df) + np.abs(dc) * bf / np.abs(df) ** 2 + g)
+        assert np.all(np.abs(g1 - g0) <= bound), np.max(np.abs(g1 - g0) / bound)
+        zc = z.conj()  # s and conj(s): conjugate values, bit for bit
+        _, h1 = both(lambda ex=ex, zc=zc: ex._hub_products(zc, -(zc * zc)))
+        np.testing.assert_array_equal(h1, g1.conj())
 
 
 def test_theta_u_at_complex_s_compiled_against_mpmath(both):

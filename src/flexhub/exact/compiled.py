@@ -9,10 +9,10 @@ functions, compiled; no fastmath, so nothing is reassociated or fused into an FM
 values are the numpy path's **bit for bit**: a test holds them equal with
 ``array_equal``. On the series range (λ ≤ 1.5) it sums the same two polynomials by Horner's
 rule where the numpy path takes a matrix product: there the two agree within the rounding
-bound of a ten-term sum, which a test checks. At complex s (λ in the canonical sector) a
-second kernel does the arithmetic of the characteristic functions on numpy's e^{−λ} and
-e^{iλ}, within the expression's rounding bound (numpy's complex multiply may fuse a
-multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
+bound of a ten-term sum, which a test checks. At complex s two more kernels form the
+canonical λ and then do the arithmetic of the characteristic functions and their ratio on
+numpy's e^{−λ} and e^{iλ}, within the expressions' rounding bound (numpy's complex multiply
+may fuse a multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
@@ -127,9 +127,29 @@ def _hub_jw(
         out[i] = (scale * det) / dp if dp != 0 else -math.inf
 
 
-def _char_complex(
-    lam: Any, E: Any, F: Any, r: Any, m: Any, j: Any, h: Any, dc: Any, df: Any
+def _canonical(z: Any, flip: Any, lam: Any) -> None:
+    for i in range(z.size):
+        # canonical_lambda_of at one point: √μ = ±i z exactly, the one in the first quadrant
+        zf = z[i].conjugate() if flip[i] else z[i]
+        a, b = zf.real, zf.imag
+        qa, qb = (-b, a) if math.copysign(1.0, a) > 0 else (b, -a)
+        re = math.sqrt(0.5 * (math.sqrt(qa * qa + qb * qb) + qa))  # as canonical_lambda_of
+        lam[i] = complex(re, qb / (2.0 * re) if re > 0 else 0.0)
+
+
+def _products(
+    lam: Any,
+    E: Any,
+    F: Any,
+    flip: Any,
+    r: Any,
+    m: Any,
+    j: Any,
+    h: Any,
+    scale: Any,
+    out: Any,
 ) -> None:
+    inf = complex(math.inf, 0.0)
     for i in range(lam.size):
         # characteristic_complex at one point, on numpy's e^{−λ} and e^{iλ}
         e = E[i]
@@ -143,11 +163,13 @@ def _char_complex(
         shc = shs * cs
         chs_ = chs * ss
         t = (4.0 * e * f, shc + chs_, shc - chs_, chs * cs, shs * ss)
-        dc[i] = _DC(lam[i], t, r, m, j, h)
-        df[i] = _DF(lam[i], t, r, m, j, h)
+        dc = _DC(lam[i], t, r, m, j, h) * scale
+        df = _DF(lam[i], t, r, m, j, h)
+        g = dc / df if df != 0 else inf
+        out[i] = g.conjugate() if flip[i] else g
 
 
-_SOURCES = {"hub_jw": _hub_jw, "char_complex": _char_complex}
+_SOURCES = {"hub_jw": _hub_jw, "canonical": _canonical, "products": _products}
 
 
 def _kernel(name: str) -> Any:
@@ -194,18 +216,27 @@ def hub_angle_jw(
     return out
 
 
-def characteristic_complex(
-    lam: NDArray[np.complex128], dims: tuple[float, float, float, float]
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """:func:`flexhub.exact.functions.characteristic_complex` (λ in the canonical sector).
+def hub_angle_products(
+    z: NDArray[np.complex128],
+    flip: NDArray[np.bool_],
+    dims: tuple[float, float, float, float],
+    scale: float,
+) -> NDArray[np.complex128]:
+    """θ̄/ū at complex s for |λ| > 1.5 (``ExactModel._hub_products``), from z = s/ω_ref.
 
-    The same formulas on numpy's e^{−λ} and e^{iλ}; numpy's complex multiply rounds
-    differently from a scalar one (it may fuse a multiply-add), so the two agree within the
-    rounding bound of the expression (a test evaluates that bound), not bit for bit.
+    One kernel forms the canonical λ (:func:`~flexhub.exact.functions.canonical_lambda_of`,
+    the same choice of root; s and conj(s) still meet at the same λ bit for bit), numpy takes
+    e^{−λ} and e^{iλ}, a second kernel does the arithmetic of the characteristic functions,
+    the ratio and the conjugation. numpy's complex multiply rounds differently from a scalar
+    one (it may fuse a multiply-add), so the values agree with the numpy path within the
+    rounding bound of its expressions (a test evaluates the bound), not bit for bit.
     """
-    lam = np.ascontiguousarray(lam, dtype=complex).reshape(-1)
+    z = np.ascontiguousarray(z, dtype=complex).reshape(-1)
+    flip = np.ascontiguousarray(flip).reshape(-1)
+    lam = np.empty(z.shape, dtype=complex)
+    _kernel("canonical")(z, flip, lam)
     E = np.exp(-lam)
     F = np.exp(1j * lam)
-    dc, df = np.empty(lam.shape, dtype=complex), np.empty(lam.shape, dtype=complex)
-    _kernel("char_complex")(lam, E, F, *dims, dc, df)
-    return dc, df
+    out = np.empty(z.shape, dtype=complex)
+    _kernel("products")(lam, E, F, flip, *dims, scale, out)
+    return out

@@ -135,14 +135,21 @@ def canonical_lambda_of(z: Array, flip: NDArray[np.bool_]) -> Array:
     ``flip`` is :func:`canonical_lambda`'s (the sign bit of Im μ). After it, ``√μ = ±i z``
     exactly (a swap of parts and a sign, no rounding): the one of the two in the closed first
     quadrant, so that λ = √(±i z) is in the sector 0 ≤ arg λ ≤ π/4. The choice goes by the
-    sign bit of Re z (a −0 counts as negative) and s, conj(s) still meet at the same λ.
+    sign bit of Re z (a −0 counts as negative) and s, conj(s) still meet at the same λ. For
+    |λ| > 1.5 only (the product forms' range): |z| must stay well inside 1e-150 … 1e150.
     """
     zf = np.where(flip, z.conj(), z)
     pos = ~np.signbit(zf.real)
-    q = np.empty(zf.shape, dtype=complex)
-    q.real = np.where(pos, -zf.imag, zf.imag)
-    q.imag = np.where(pos, zf.real, -zf.real)
-    return np.sqrt(q)
+    a = np.where(pos, -zf.imag, zf.imag)  # q = a + ib, a ≥ 0 and b ≥ 0
+    b = np.where(pos, zf.real, -zf.real)
+    # √q in real arithmetic (numpy's complex sqrt costs twice as much): with q in the first
+    # quadrant, Re √q = √((|q| + a)/2) has no cancellation and Im √q = b/(2 Re √q);
+    # |q| = |z|² stays far from overflow and underflow where this is used (1.5 < |λ| < 1e30)
+    lam = np.empty(zf.shape, dtype=complex)
+    re = np.sqrt(0.5 * (np.sqrt(a * a + b * b) + a))
+    lam.real = re
+    lam.imag = np.divide(b, 2.0 * re, out=np.zeros(re.shape), where=re > 0)  # q = 0: λ = 0
+    return lam
 
 
 def _coefficients(

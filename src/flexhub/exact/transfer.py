@@ -261,29 +261,40 @@ class ExactModel(Model):
         large = ~(small | huge)
         axis = large & (sa.real == 0)
         large &= ~axis
+        if small.all():  # one regime for the whole block (most blocks): no gather, no scatter
+            return _real_on_axes(self._hub_series(mu, sa), sa)
+        if large.all():
+            return _real_on_axes(self._hub_products(z, mu), sa)
         if small.any():
-            m = mu[small]
-            c = tip_series(self._dims)
-            det, den = real_matmul(c, powers(m, c.shape[1]))
-            tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
-            with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
-                ratio = _safe_ratio(scale * det, m * den)
-            ratio[tiny] = real_scale(inverse_square(sa[small][tiny]), 1.0 / self._one.total_inertia)
-            out[small] = ratio
+            out[small] = self._hub_series(mu[small], sa[small])
         if axis.any():
             out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
-            flip = np.signbit(mu[large].imag)  # as canonical_lambda decides
-            lam = canonical_lambda_of(z[large], flip)
-            if compiled.wanted():
-                dc, df = compiled.characteristic_complex(lam, self._dims)
-            else:
-                dc, df = characteristic_complex(lam, *self._dims)
-            g = _safe_ratio(scale * dc, df)
-            out[large] = np.where(flip, g.conj(), g)
+            out[large] = self._hub_products(z[large], mu[large])
         if huge.any():
             out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
         return _real_on_axes(out, sa)
+
+    def _hub_series(self, m: Array, s: Array) -> Array:
+        """θ̄/ū for |λ| ≤ 1.5 at complex s: det/(μ Den′) from the Taylor polynomials in μ."""
+        c = tip_series(self._dims)
+        det, den = real_matmul(c, powers(m, c.shape[1]))
+        tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
+        with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
+            ratio = _safe_ratio((self._L / self._EI) * det, m * den)
+        if tiny.any():
+            ratio[tiny] = real_scale(inverse_square(s[tiny]), 1.0 / self._one.total_inertia)
+        return ratio
+
+    def _hub_products(self, z: Array, mu: Array) -> Array:
+        """θ̄/ū for |λ| > 1.5 at complex s: the scaled product forms at the canonical λ."""
+        flip = np.signbit(mu.imag)  # as canonical_lambda decides
+        if compiled.wanted():
+            return compiled.hub_angle_products(z, flip, self._dims, self._L / self._EI)
+        lam = canonical_lambda_of(z, flip)
+        dc, df = characteristic_complex(lam, *self._dims)
+        g = _safe_ratio((self._L / self._EI) * dc, df)
+        return np.where(flip, g.conj(), g)
 
     def characteristic(self, s: ArrayLike) -> tuple[Array, Array, Array]:
         """The clamped- and free-hub characteristic functions at complex ``s``, scaled.
@@ -1220,7 +1231,8 @@ def _real_on_axes(g: Array, s: Array) -> Array:
     Decided on s itself, not on the μ computed from it: μ is set to 0 where |λ| > 1e30 (the
     hub-only limit 1/(I s²), complex off the axes, whose imaginary part was dropped).
     """
-    return np.where((s.real == 0) | (s.imag == 0), g.real + 0j, g)
+    on = (s.real == 0) | (s.imag == 0)
+    return np.where(on, g.real + 0j, g) if on.any() else g
 
 
 def _galerkin_poles(system: HubBeam, n: int, hub: Hub) -> CArray:
