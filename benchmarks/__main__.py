@@ -119,12 +119,15 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     # timed in turn with the numpy path and the floor
     from flexhub.exact import compiled
 
-    def with_kernels() -> Any:
+    def kernels_on(s: np.ndarray) -> Any:
         compiled.use(True)
         try:
-            return exact.hub_angle(s_big)
+            return exact.hub_angle(s)
         finally:
             compiled.use(None)
+
+    def with_kernels() -> Any:
+        return kernels_on(s_big)
 
     try:
         import numba  # noqa: F401
@@ -153,11 +156,7 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     s_c = 1j * big * np.exp(-0.6j)  # |s| as on the axis, 0.6 rad into the left half-plane
 
     def with_kernels_c() -> Any:
-        compiled.use(True)
-        try:
-            return exact.hub_angle(s_c)
-        finally:
-            compiled.use(None)
+        return kernels_on(s_c)
 
     ck = [with_kernels_c] if kernels else []
     c_diff = float(np.max(np.abs(with_kernels_c() / exact.hub_angle(s_c) - 1))) if kernels else None

@@ -22,21 +22,20 @@ pytest.importorskip("numba")
 U = np.finfo(float).eps / 2
 
 
+def _both(f):
+    """``f()`` with the numpy paths and with the kernels; the default restored after."""
+    try:
+        compiled.use(False)
+        a = f()
+        compiled.use(True)
+        return a, f()
+    finally:
+        compiled.use(None)
+
+
 @pytest.fixture
 def both():
-    """Evaluate ``f()`` with the numpy paths and with the kernels; restore the default."""
-
-    def run(f):
-        try:
-            compiled.use(False)
-            a = f()
-            compiled.use(True)
-            b = f()
-        finally:
-            compiled.use(None)
-        return a, b
-
-    return run
+    return _both
 
 
 def _omegas(system: HubBeam, n: int = 20001) -> np.ndarray:
@@ -78,16 +77,7 @@ def test_theta_u_on_jw_is_the_numpy_path(both):
 @settings(max_examples=15, deadline=None)
 @given(strategies.systems())
 def test_theta_u_on_jw_is_the_numpy_path_for_any_system(system):
-    def run(f):
-        try:
-            compiled.use(False)
-            a = f()
-            compiled.use(True)
-            return a, f()
-        finally:
-            compiled.use(None)
-
-    _check(system, run)
+    _check(system, _both)  # not the fixture: hypothesis reruns the body
 
 
 def test_theta_u_compiled_against_mpmath(both):

@@ -189,9 +189,9 @@ class ExactModel(Model):
         (:func:`tip_series`, formed once per system); below μ = 1e-200 the rigid double pole
         −1/(J ω²).
         """
-        c = tip_series(self._dims)
         z = w / self._wref
         mu = z * z
+        c = tip_series(self._dims)
         det, den = c @ powers(mu, c.shape[1])
         out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
