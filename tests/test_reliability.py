@@ -336,6 +336,39 @@ def test_a_failed_child_is_redrawn_here_and_a_failure_here_is_raised(tmp_path):
         draw_all(_jobs(tmp_path), processes=0)
 
 
+def test_the_other_work_runs_here_once_while_the_child_draws(tmp_path):
+    from flexhub.report.figures import draw_all, split
+
+    for processes in (1, 2):
+        d = tmp_path / str(processes)
+        d.mkdir()
+        ran: list[int] = []
+        draw_all(_jobs(d), processes, lambda: ran.append(os.getpid()), 1.0)
+        assert ran == [os.getpid()]  # in this process, not the child, and once
+        assert sorted(p.name for p in d.iterdir()) == [f"f{k}.png" for k in range(4)]
+    # its cost is counted against this process's share of the figures
+    mine, theirs = split(_jobs(tmp_path), head=2.0)
+    assert (len(mine), len(theirs)) == (1, 3)
+    mine, theirs = split(_jobs(tmp_path), head=10.0)
+    assert (len(mine), len(theirs)) == (0, 4)
+    # a failure there is raised here, with the child killed and reaped
+    pidfile = tmp_path / "child.pid"
+
+    def full_disk():
+        for _ in range(500):
+            if pidfile.exists() and pidfile.read_text():
+                break
+            time.sleep(0.01)
+        raise OSError(28, "No space left on device (data files)")
+
+    t0 = time.perf_counter()
+    with pytest.raises(OSError, match="data files"):
+        draw_all(_jobs(tmp_path, n=2, pidfile=pidfile, sleep=60.0), 2, full_disk, 5.0)
+    assert time.perf_counter() - t0 < 30
+    with pytest.raises(ChildProcessError):
+        os.waitpid(int(pidfile.read_text()), os.WNOHANG)
+
+
 def test_an_interrupt_here_kills_and_reaps_the_child(tmp_path):
     from flexhub.report.figures import FigureJob, draw_all
 

@@ -52,10 +52,13 @@ def draw(job: FigureJob) -> None:
     plotting.save(fig, str(job.path))
 
 
-def split(jobs: Sequence[FigureJob]) -> tuple[list[FigureJob], list[FigureJob]]:
-    """Two groups of about equal total cost: the largest job first, each to the lighter group."""
+def split(jobs: Sequence[FigureJob], head: float = 0.0) -> tuple[list[FigureJob], list[FigureJob]]:
+    """Two groups of about equal total cost: the largest job first, each to the lighter group.
+
+    ``head``: the cost of other work the first group's process does as well.
+    """
     groups: tuple[list[FigureJob], list[FigureJob]] = ([], [])
-    totals = [0.0, 0.0]
+    totals = [head, 0.0]
     for job in sorted(jobs, key=lambda j: -j.cost):
         k = 0 if totals[0] <= totals[1] else 1
         groups[k].append(job)
@@ -74,17 +77,29 @@ def default_processes() -> int:
     return 2 if cpus > 1 else 1
 
 
-def draw_all(jobs: Sequence[FigureJob], processes: int | None = None) -> None:
+def draw_all(
+    jobs: Sequence[FigureJob],
+    processes: int | None = None,
+    meanwhile: Callable[[], None] | None = None,
+    meanwhile_cost: float = 0.0,
+) -> None:
     """Draw and save every figure, in two processes when ``processes`` (default: see
-    :func:`default_processes`) is 2 or more."""
+    :func:`default_processes`) is 2 or more.
+
+    ``meanwhile``: other work of this process (the report's data files), done here first,
+    while the child draws; ``meanwhile_cost`` is its cost in the jobs' units, so that this
+    process takes that much less of the figures.
+    """
     n = default_processes() if processes is None else processes
     if n < 1:
         raise ValueError(f"processes must be at least 1, got {n}")
     if n == 1 or len(jobs) < 2 or not hasattr(os, "fork"):
+        if meanwhile is not None:
+            meanwhile()
         for job in jobs:
             draw(job)
         return
-    mine, theirs = split(jobs)
+    mine, theirs = split(jobs, meanwhile_cost)
     pid = os.fork()
     if pid == 0:  # the child: draw, then leave without unwinding the parent's stack
         code = 1
@@ -99,6 +114,8 @@ def draw_all(jobs: Sequence[FigureJob], processes: int | None = None) -> None:
             os._exit(code)
     failed = True
     try:
+        if meanwhile is not None:
+            meanwhile()
         for job in mine:
             draw(job)
         failed = False

@@ -12,7 +12,7 @@ import csv
 import functools
 import html
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,14 +25,27 @@ from .files import dumps, publish_folder
 from .paper import SEED_N_MODES, PaperResults, Progress
 
 Block = tuple[Any, ...]
+#: Data files to write, each a call that writes one.
+Files = list[Callable[[], None]]
+#: Their cost in the units of :class:`~flexhub.report.figures.FigureJob` costs (measured: the
+#: paper's data files take about half as long as its smallest figure).
+_FILES_COST = 0.5
 
 
-def _csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+def _csv(path: Path, header: Sequence[str], rows: np.ndarray | Iterable[Sequence[Any]]) -> None:
+    """A CSV file; floats as the shortest text that reads back to the same double.
+
+    ``rows``: a 2-D float array (one ``tolist`` call, then the csv module writes each float's
+    ``repr``) or rows of mixed values (numpy scalars made Python numbers first: the csv module
+    would write ``np.float64(...)`` for them).
+    """
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
-        for row in rows:
-            w.writerow([f"{v:.17g}" if isinstance(v, float) else v for v in row])
+        if isinstance(rows, np.ndarray):
+            w.writerows(rows.tolist())
+        else:
+            w.writerows([v.item() if isinstance(v, np.generic) else v for v in r] for r in rows)
 
 
 def _json(path: Path, data: Any) -> None:
@@ -84,18 +97,25 @@ def write_report(
 def _write_all(res: PaperResults, d: Path, processes: int | None = None) -> list[Block]:
     """Every figure, table and data file of the report into ``d``; the page as blocks.
 
-    The sections write their data and list their figures; the figures are drawn last, all
-    together (:func:`flexhub.report.figures.draw_all`).
+    The sections list their data files and their figures; then both are written together
+    (:func:`flexhub.report.figures.draw_all`): the data files here while a forked child
+    starts on its share of the figures.
     """
     figs: list[FigureJob] = []
-    blocks = _intro(res, d)
-    section, errors = _figs_2_3(res, d, figs)
+    files: Files = []
+    blocks = _intro(res, d, files)
+    section, errors = _figs_2_3(res, d, figs, files)
     blocks += section
-    blocks += _figs_4_6(res, d, figs)
-    blocks += _table2(res, d)
-    blocks += _convergence(res, d, figs)
-    _results_json(res, d, errors)
-    draw_all(figs, processes)
+    blocks += _figs_4_6(res, d, figs, files)
+    blocks += _table2(res, d, files)
+    blocks += _convergence(res, d, figs, files)
+    _results_json(res, d, errors, files)
+
+    def write_files() -> None:
+        for write in files:
+            write()
+
+    draw_all(figs, processes, write_files, _FILES_COST)
     return blocks
 
 
@@ -105,7 +125,7 @@ def _units(res: PaperResults) -> tuple[str, str]:
     return ("ft" if "ft" in u else "length"), ("lbf·ft" if "lbf" in u else "torque")
 
 
-def _intro(res: PaperResults, d: Path) -> list[Block]:
+def _intro(res: PaperResults, d: Path, files: Files) -> list[Block]:
     """Title, parameters at full precision, and the seed's claims with their verdicts."""
     sysm = res.system
     blocks: list[Block] = [
@@ -153,12 +173,12 @@ def _intro(res: PaperResults, d: Path) -> list[Block]:
     for c in res.claims:
         verdict = "holds" if c.holds else "does not hold"
         blocks.append(("p", f"**Claim** — “{c.quote}” — **{verdict}.** {c.evidence}"))
-    _json(d / "claims.json", [c.__dict__ for c in res.claims])
+    files.append(functools.partial(_json, d / "claims.json", [c.__dict__ for c in res.claims]))
     return blocks
 
 
 def _figs_2_3(
-    res: PaperResults, d: Path, figs: list[FigureJob]
+    res: PaperResults, d: Path, figs: list[FigureJob], files: Files
 ) -> tuple[list[Block], dict[str, float]]:
     """Figs. 2–3: the GSS closed form against RK45, with the printed form on s = jω."""
     lu, _ = _units(res)
@@ -186,33 +206,40 @@ def _figs_2_3(
         ),
     ]
     for key, chk in res.checks.items():
-        _csv(
-            d / f"z3_{key}.csv",
-            [
-                "x",
-                "closed_form_real",
-                "closed_form_imag",
-                "rk45_real",
-                "rk45_imag",
-                "printed_form_real",
-                "abs_error",
-            ],
-            zip(
-                chk.x,
-                chk.closed_form.real,
-                chk.closed_form.imag,
-                chk.integrated.real,
-                chk.integrated.imag,
-                np.real(res.seed_z3[key]),
-                chk.error,
-                strict=True,
-            ),
+        files.append(
+            functools.partial(
+                _csv,
+                d / f"z3_{key}.csv",
+                [
+                    "x",
+                    "closed_form_real",
+                    "closed_form_imag",
+                    "rk45_real",
+                    "rk45_imag",
+                    "printed_form_real",
+                    "abs_error",
+                ],
+                np.column_stack(
+                    [
+                        chk.x,
+                        chk.closed_form.real,
+                        chk.closed_form.imag,
+                        chk.integrated.real,
+                        chk.integrated.imag,
+                        np.real(res.seed_z3[key]),
+                        chk.error,
+                    ]
+                ),
+            )
         )
     f = res.fundamental
-    _csv(
-        d / "fundamental_jw.csv",
-        ["x", "expm", "corrected", "printed"],
-        zip(f["x"], f["expm"], f["corrected"], f["seed"], strict=True),
+    files.append(
+        functools.partial(
+            _csv,
+            d / "fundamental_jw.csv",
+            ["x", "expm", "corrected", "printed"],
+            np.column_stack([f["x"], f["expm"], f["corrected"], f["seed"]]),
+        )
     )
     err_r = float(np.max(real.error) / np.max(np.abs(real.closed_form)))
     err_j = float(np.max(jw.error) / np.max(np.abs(jw.closed_form)))
@@ -240,7 +267,7 @@ def _figs_2_3(
     return blocks, {"real_s": err_r, "jw": err_j, "printed_form_jw": seed_j}
 
 
-def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Block]:
+def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob], files: Files) -> list[Block]:
     """Figs. 4–6: exact, assumed-modes and finite-element frequency responses."""
     lu, tu = _units(res)
     blocks: list[Block] = [("h2", "Figs. 4–6: frequency responses, exact against approximations")]
@@ -281,17 +308,21 @@ def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Block]:
                 tag = fr.model.split(" (")[0].replace(" ", "_")
                 header += [f"{out}_{tag}_real", f"{out}_{tag}_imag"]
                 data += [fr.response.real, fr.response.imag]
-        _csv(d / f"frf_{band}.csv", header, zip(*data, strict=True))
+        files.append(functools.partial(_csv, d / f"frf_{band}.csv", header, np.column_stack(data)))
 
     return blocks
 
 
-def _table2(res: PaperResults, d: Path) -> list[Block]:
+def _table2(res: PaperResults, d: Path, files: Files) -> list[Block]:
     """Table 2: the seed's frequencies beside assumed modes, finite elements and exact."""
     blocks: list[Block] = [("h2", "Table 2: natural frequencies (rad/s)")]
     cols2 = list(res.table2[0].keys())
-    _csv(d / "table2.csv", cols2, ([row[c] for c in cols2] for row in res.table2))
-    _json(d / "table2.json", res.table2)
+    files.append(
+        functools.partial(
+            _csv, d / "table2.csv", cols2, ([row[c] for c in cols2] for row in res.table2)
+        )
+    )
+    files.append(functools.partial(_json, d / "table2.json", res.table2))
     blocks.append(
         (
             "table",
@@ -322,12 +353,17 @@ def _table2(res: PaperResults, d: Path) -> list[Block]:
             ],
         )
     )
-    _csv(
-        d / "clamped_frequencies.csv",
-        ["mode", "exact_clamped_rad_s"],
-        ((k + 1, float(w)) for k, w in enumerate(res.clamped)),
+    files.append(
+        functools.partial(
+            _csv,
+            d / "clamped_frequencies.csv",
+            ["mode", "exact_clamped_rad_s"],
+            [(k + 1, float(w)) for k, w in enumerate(res.clamped)],
+        )
     )
-    _json(d / "clamped_frequencies.json", [float(w) for w in res.clamped])
+    files.append(
+        functools.partial(_json, d / "clamped_frequencies.json", [float(w) for w in res.clamped])
+    )
 
     return blocks
 
@@ -336,7 +372,7 @@ def _bode(*args: Any, **kw: Any) -> Any:
     return plotting.bode_plot(*args, **kw)[0]
 
 
-def _convergence(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Block]:
+def _convergence(res: PaperResults, d: Path, figs: list[FigureJob], files: Files) -> list[Block]:
     """Convergence of both approximations towards the exact frequencies."""
     blocks: list[Block] = [("h2", "Convergence of the approximations")]
     am, fe = res.convergence["assumed-modes"], res.convergence["fem"]
@@ -347,8 +383,12 @@ def _convergence(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Bloc
         )
     )
     rows = am.rows() + fe.rows()
-    _csv(d / "convergence.csv", list(rows[0].keys()), ([r[k] for k in r] for r in rows))
-    _json(d / "convergence.json", rows)
+    files.append(
+        functools.partial(
+            _csv, d / "convergence.csv", list(rows[0].keys()), ([r[k] for k in r] for r in rows)
+        )
+    )
+    files.append(functools.partial(_json, d / "convergence.json", rows))
     blocks += [
         (
             "img",
@@ -365,18 +405,21 @@ def _convergence(res: PaperResults, d: Path, figs: list[FigureJob]) -> list[Bloc
     return blocks
 
 
-def _results_json(res: PaperResults, d: Path, errors: dict[str, float]) -> None:
+def _results_json(res: PaperResults, d: Path, errors: dict[str, float], files: Files) -> None:
     """results.json: the system, Table 2, the clamped frequencies, Figs. 2–3 and the claims."""
-    _json(
-        d / "results.json",
-        {
-            "system": res.system.to_dict(),
-            "flexhub_version": __version__,
-            "table2": res.table2,
-            "clamped_frequencies_rad_s": [float(w) for w in res.clamped],
-            "figs_2_3_max_relative_error": errors,
-            "claims": [c.__dict__ for c in res.claims],
-        },
+    files.append(
+        functools.partial(
+            _json,
+            d / "results.json",
+            {
+                "system": res.system.to_dict(),
+                "flexhub_version": __version__,
+                "table2": res.table2,
+                "clamped_frequencies_rad_s": [float(w) for w in res.clamped],
+                "figs_2_3_max_relative_error": errors,
+                "claims": [c.__dict__ for c in res.claims],
+            },
+        )
     )
 
 
