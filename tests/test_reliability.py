@@ -1,5 +1,6 @@
 """Reliability: interrupted and unusual writes, with real signals, symlinks, pipes and modes."""
 
+import functools
 import json
 import os
 import signal
@@ -336,6 +337,10 @@ def test_a_failed_child_is_redrawn_here_and_a_failure_here_is_raised(tmp_path):
         draw_all(_jobs(tmp_path), processes=0)
 
 
+def _note_pid(into: list[int]) -> None:
+    into.append(os.getpid())
+
+
 def test_the_other_work_runs_here_once_while_the_child_draws(tmp_path):
     from flexhub.report.figures import draw_all, split
 
@@ -343,7 +348,7 @@ def test_the_other_work_runs_here_once_while_the_child_draws(tmp_path):
         d = tmp_path / str(processes)
         d.mkdir()
         ran: list[int] = []
-        draw_all(_jobs(d), processes, lambda: ran.append(os.getpid()), 1.0)
+        draw_all(_jobs(d), processes, functools.partial(_note_pid, ran), 1.0)
         assert ran == [os.getpid()]  # in this process, not the child, and once
         assert sorted(p.name for p in d.iterdir()) == [f"f{k}.png" for k in range(4)]
     # its cost is counted against this process's share of the figures
