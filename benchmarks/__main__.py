@@ -249,18 +249,31 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
 
 
 def bench_paper(repeat: int) -> dict[str, float]:
-    """4. flexhub paper end to end (compute and write everything), as it runs by default and
-    with its figures drawn in this one process."""
-    from flexhub.report.figures import default_processes
+    """4. flexhub paper end to end (compute and write everything, as the CLI does), as it runs
+    by default and all in this one process; beside them the floor of the serial run, the
+    figures' drawing alone (matplotlib), which two processes share."""
+    from flexhub.report.figures import default_processes, draw_all
     from flexhub.report.paper import compute
-    from flexhub.report.write import write_report
+    from flexhub.report.write import reproduce, sections
 
     def run(processes: int | None) -> None:
         with tempfile.TemporaryDirectory() as d:
-            write_report(compute(), Path(d) / "out", processes=processes)
+            reproduce(Path(d) / "out", processes=processes)
+
+    res = compute()
+
+    def figures_alone() -> None:
+        with tempfile.TemporaryDirectory() as d:
+            draw_all(sections(res, Path(d))[1], 1)
 
     default, serial = timeit_pair(lambda: run(None), lambda: run(1), repeat)
-    return {"default": default, "serial": serial, "processes": default_processes()}
+    drawing = timeit(figures_alone, repeat)
+    return {
+        "default": default,
+        "serial": serial,
+        "drawing": drawing,
+        "processes": default_processes(),
+    }
 
 
 def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
@@ -532,8 +545,10 @@ def markdown(res: dict[str, Any]) -> str:
     pp = res["paper_seconds"]
     lines.append(
         f"| 4. `flexhub paper` end to end | {pp['default']:.2f} s (figures in {pp['processes']}"
-        f" processes) | figures in one process: {pp['serial']:.2f} s |"
-        f" {pp['serial'] / pp['default']:.3g}× |"
+        f" processes; floor: matplotlib drawing the figures alone, {pp['drawing']:.2f} s in one"
+        f" process, {pp['drawing'] / pp['processes']:.2f} s shared) | all in one process:"
+        f" {pp['serial']:.2f} s | {pp['default'] / (pp['drawing'] / pp['processes']):.3g}× floor"
+        " |"
     )
     d = res["deflection"]
     lines.append(

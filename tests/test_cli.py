@@ -280,6 +280,45 @@ def test_failed_report_write_changes_nothing(tmp_path, monkeypatch):
     assert (out / "report.md").read_text() == "good report"
 
 
+def test_reproduce_writes_the_files_of_compute_then_write_report(tmp_path, paper_dir):
+    """The CLI's pipeline (Figs. 4-6 drawn in a child while the rest is computed) changes
+    no byte: against the plain serial route, computed and written one after the other."""
+    from flexhub.report.paper import compute
+    from flexhub.report.write import write_report
+
+    ref = write_report(compute(), tmp_path / "serial", processes=1)
+    names = sorted(p.name for p in ref.iterdir())
+    assert names == sorted(p.name for p in paper_dir.iterdir())
+    for name in names:
+        assert (ref / name).read_bytes() == (paper_dir / name).read_bytes(), name
+
+
+def test_a_failure_while_the_child_draws_leaves_nothing(tmp_path, monkeypatch):
+    import os
+
+    from flexhub.report import write
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device (while the child draws)")
+
+    monkeypatch.setattr(write, "compute", full_disk)
+    forked = []
+    real_fork = os.fork
+
+    def fork():
+        pid = real_fork()
+        forked.append(pid)
+        return pid
+
+    monkeypatch.setattr(os, "fork", fork)
+    with pytest.raises(OSError, match="while the child draws"):
+        write.reproduce(tmp_path / "out", processes=2)
+    assert len(forked) == 1  # the child had started on Figs. 4-6
+    assert list(tmp_path.iterdir()) == []  # no target, no staging folder
+    with pytest.raises(ChildProcessError):  # killed and reaped: no zombie left
+        os.waitpid(forked[0], os.WNOHANG)
+
+
 def test_loop_prints_poles_verdict_and_margins():
     out = json.loads(run("loop", "--kp", "13.048", "--kd", "18.27", "--n", "6", "--json").stdout)
     loop = ExactModel().closed_loop(__import__("flexhub").PD(13.048, 18.27))

@@ -421,3 +421,28 @@ def test_figure_split_is_balanced(costs):
     assert sorted(map(id, a + b)) == sorted(map(id, jobs))
     gap = abs(sum(j.cost for j in a) - sum(j.cost for j in b))
     assert gap <= max(costs) + 1e-12
+
+
+def test_both_processes_keep_to_one_blas_thread_while_the_child_draws(tmp_path):
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    from flexhub.report.figures import FigureJob, drawn_meanwhile
+
+    def threads():
+        np.dot(np.ones((2, 2)), np.ones((2, 2)))
+        return sorted(
+            {i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"}
+        )
+
+    seen = tmp_path / "child.json"
+
+    def make():
+        seen.write_text(json.dumps([os.getpid(), threads()]))
+        return _tiny("x")()
+
+    before = threads()
+    with drawn_meanwhile([FigureJob(tmp_path / "x.png", make)], processes=2):
+        here = threads()
+    pid, there = json.loads(seen.read_text())
+    assert pid != os.getpid()  # drawn in the child
+    assert here == [1] and there == [1]
+    assert threads() == before  # restored after

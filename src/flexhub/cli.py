@@ -31,8 +31,7 @@ from .lti.profiles import VersineAngle, rest_to_rest
 from .lti.roots import CertificationError
 from .model import MAX_COUNT, Model, Output
 from .report.files import OutputError, check_target, dumps, terminate_as_interrupt, write_file
-from .report.paper import compute
-from .report.write import write_report
+from .report.write import reproduce
 from .studies.convergence import convergence, make_model
 from .studies.sweep import progress_bar, sweep
 from .system import HubBeam
@@ -148,8 +147,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    res = compute(_system(args), progress=say)
-    out = write_report(res, args.out, progress=say, force=args.force)
+    out, _ = reproduce(args.out, _system(args), progress=say, force=args.force)
     say(f"done: {out / 'report.html'}")
     if args.json:
         print((out / "results.json").read_text(encoding="utf-8"), end="")

@@ -5,8 +5,11 @@ package (assumed modes, dense finite elements, modal closed loops: a few hundred
 threads cost more than they save, and on a busy machine they oversubscribe the cores: an
 ``AssumedModesModel(20)`` was measured 2.7× slower with the default two threads than with one
 while two other processes ran. :func:`small_dense` limits BLAS to one thread for problems up to
-:data:`SMALL` unknowns and leaves larger ones alone. Without threadpoolctl (the optional extra
-``flexhub[threads]``) it does nothing.
+:data:`SMALL` unknowns and leaves larger ones alone. :func:`one_thread` limits it whatever the
+sizes, for work that shares the cores with another process of this package (the report's
+figures drawn in a forked child: with two BLAS threads the report's computation beside it
+ran 2–4× slower). Without threadpoolctl (in the extras ``threads`` and ``plot``) both do
+nothing.
 """
 
 from __future__ import annotations
@@ -34,8 +37,18 @@ def small_dense(n: int) -> Iterator[None]:
     n
         The problem's size (the matrix order).
     """
+    if n > SMALL:
+        yield
+        return
+    with one_thread():
+        yield
+
+
+@contextlib.contextmanager
+def one_thread() -> Iterator[None]:
+    """Run the block on one BLAS thread (if threadpoolctl is installed), then restore the count."""
     global _controller
-    if ThreadpoolController is None or n > SMALL:
+    if ThreadpoolController is None:
         yield
         return
     if _controller is None:

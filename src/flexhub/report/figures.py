@@ -3,9 +3,14 @@
 Matplotlib spends most of the paper's time laying out and rendering text, in one thread.
 The figures are independent, so :func:`draw_all` splits them into two groups of about equal
 cost (the largest first, each to the lighter group) and draws one group in a child made by
-``os.fork`` while this process draws the other. The child inherits the results and the
-loaded fonts; nothing is pickled. It never returns into the caller's stack: it leaves
-through ``os._exit``, so no clean-up of the caller runs twice.
+``os.fork`` while this process draws the other. :func:`drawn_meanwhile` is the same for
+any work of this process: the paper's pipeline (:func:`flexhub.report.write.reproduce`)
+starts a child on Figs. 4–6 as soon as their responses exist, and computes the rest
+meanwhile. The child inherits the results and the loaded fonts; nothing is pickled. It
+never returns into the caller's stack: it leaves through ``os._exit``, so no clean-up of the
+caller runs twice. While both run, BLAS keeps to one thread in each
+(:func:`flexhub.lti.blas.one_thread`): with its default two, on two cores, the computation
+beside the child ran 2–4× slower.
 
 The pixels do not depend on which process drew them. If the child fails, this process
 draws the child's figures again itself, so an error is raised here, with its traceback,
@@ -18,15 +23,17 @@ figures are drawn here one after the other.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .. import plotting
+from ..lti import blas
 
 
 @dataclass(frozen=True)
@@ -90,16 +97,36 @@ def draw_all(
     while the child draws; ``meanwhile_cost`` is its cost in the jobs' units, so that this
     process takes that much less of the figures.
     """
-    n = default_processes() if processes is None else processes
-    if n < 1:
-        raise ValueError(f"processes must be at least 1, got {n}")
-    if n == 1 or len(jobs) < 2 or not hasattr(os, "fork"):
+    n = _processes(processes)
+    mine, theirs = split(jobs, meanwhile_cost) if n > 1 and len(jobs) > 1 else (list(jobs), [])
+    with drawn_meanwhile(theirs, n):
         if meanwhile is not None:
             meanwhile()
+        for job in mine:
+            draw(job)
+
+
+@contextlib.contextmanager
+def drawn_meanwhile(jobs: Sequence[FigureJob], processes: int | None = None) -> Iterator[None]:
+    """Draw ``jobs`` in a forked child while the ``with`` block runs here.
+
+    With one process (``processes`` as in :func:`draw_all`) they are drawn here after the
+    block. The child starts when the block is entered, so it sees everything computed before
+    and nothing after. Leaving the block waits for it; if it failed, its figures are drawn
+    again here, so that its error is raised here. If the block raises (or is interrupted),
+    the child is killed and reaped first.
+    """
+    n = _processes(processes)
+    if n == 1 or not jobs or not hasattr(os, "fork"):
+        yield
         for job in jobs:
             draw(job)
         return
-    mine, theirs = split(jobs, meanwhile_cost)
+    with blas.one_thread():  # both processes: each keeps to its core (child inherits it)
+        yield from _in_child(jobs)
+
+
+def _in_child(jobs: Sequence[FigureJob]) -> Iterator[None]:
     pid = os.fork()
     if pid == 0:  # the child: draw, then leave without unwinding the parent's stack
         code = 1
@@ -107,25 +134,29 @@ def draw_all(
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             signal.pthread_sigmask(signal.SIG_SETMASK, set())
-            for job in theirs:
+            for job in jobs:
                 draw(job)
             code = 0
         finally:
             os._exit(code)
     failed = True
     try:
-        if meanwhile is not None:
-            meanwhile()
-        for job in mine:
-            draw(job)
+        yield
         failed = False
     finally:
         if failed:
             _kill(pid)
         status = _reap(pid)
     if status != 0:
-        for job in theirs:  # the child failed: again here, where its error can be seen
+        for job in jobs:  # the child failed: again here, where its error can be seen
             draw(job)
+
+
+def _processes(processes: int | None) -> int:
+    n = default_processes() if processes is None else processes
+    if n < 1:
+        raise ValueError(f"processes must be at least 1, got {n}")
+    return n
 
 
 def _kill(pid: int) -> None:

@@ -77,23 +77,65 @@ def _band(
     return grid[(grid >= lo) & (grid <= hi)]
 
 
-def compute(system: HubBeam | None = None, progress: Progress | None = None) -> PaperResults:
-    """Every number of the reproduction, from the models (one named step per part)."""
-    say = progress or (lambda _msg: None)
+@dataclass(frozen=True)
+class Models:
+    """The reproduction's models of one system, and its first six exact frequencies (rad/s)."""
+
+    system: HubBeam
+    exact: ExactModel
+    assumed: AssumedModesModel
+    fem: FiniteElementModel
+    w_exact: NDArray[np.float64]
+
+
+def paper_models(system: HubBeam | None = None) -> Models:
+    """The exact model, the seed's 20 assumed modes and 10 finite elements (Table 1's system
+    when ``system`` is ``None``)."""
     sysm = HubBeam.paper() if system is None else system
     exact = ExactModel(sysm)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IllConditionedWarning)
         am = AssumedModesModel(sysm, SEED_N_MODES)
-    fem = FiniteElementModel(sysm, FEM_ELEMENTS)
+    return Models(
+        sysm, exact, am, FiniteElementModel(sysm, FEM_ELEMENTS), exact.natural_frequencies(6)
+    )
+
+
+Responses = dict[str, dict[str, list[FrequencyResponse]]]
+
+
+def frequency_responses(m: Models) -> Responses:
+    """Figs. 4–6: tip and hub responses of the three models, by band and output."""
+    return _responses(m.exact, m.assumed, m.fem, m.w_exact)
+
+
+def compute(
+    system: HubBeam | None = None,
+    progress: Progress | None = None,
+    *,
+    models: Models | None = None,
+    responses: Responses | None = None,
+) -> PaperResults:
+    """Every number of the reproduction, from the models (one named step per part).
+
+    ``models`` and ``responses``: the models (:func:`paper_models`) and the frequency responses
+    (:func:`frequency_responses`) when they are already computed, so that their figures can
+    be drawn while the rest is computed (:func:`flexhub.report.write.reproduce`); ``system``
+    must then be ``None`` or the models' system.
+    """
+    say = progress or (lambda _msg: None)
+    if models is not None and system is not None and system != models.system:
+        raise ValueError("system must be the models' system (or None)")
+    m = paper_models(system) if models is None else models
+    sysm, exact, am, fem, w_ex = m.system, m.exact, m.assumed, m.fem, m.w_exact
     gss = GSS(sysm)
-    w_ex = exact.natural_frequencies(6)
     jw = float(np.sqrt(w_ex[0] * w_ex[1]))  # between modes 1 and 2, on s = jω
 
     say("Figs. 2-3: GSS closed form against RK45 integration")
     checks, seed_z3, fundamental = _gss_checks(gss, jw)
-    say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
-    responses = _responses(exact, am, fem, w_ex)
+    if responses is None:
+        say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
+        responses = _responses(exact, am, fem, w_ex)
     say("Table 2: natural frequencies")
     table2 = _table2(w_ex, am, fem)
     clamped = exact.natural_frequencies(6, hub="clamped")
@@ -130,7 +172,7 @@ def _gss_checks(
 
 def _responses(
     exact: ExactModel, am: AssumedModesModel, fem: FiniteElementModel, w_ex: NDArray[np.float64]
-) -> dict[str, dict[str, list[FrequencyResponse]]]:
+) -> Responses:
     """Figs. 4–6: tip and hub responses of the three models on bands refined at resonances."""
     peaks = np.concatenate(
         [

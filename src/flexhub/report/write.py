@@ -12,7 +12,7 @@ import csv
 import functools
 import html
 import json
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,9 +20,18 @@ import numpy as np
 
 from .. import plotting
 from .._version import __version__
-from .figures import FigureJob, draw_all
+from ..system import HubBeam
+from .figures import FigureJob, draw_all, drawn_meanwhile
 from .files import dumps, publish_folder
-from .paper import SEED_N_MODES, PaperResults, Progress
+from .paper import (
+    SEED_N_MODES,
+    PaperResults,
+    Progress,
+    Responses,
+    compute,
+    frequency_responses,
+    paper_models,
+)
 
 Block = tuple[Any, ...]
 #: Data files to write, each a call that writes one.
@@ -85,22 +94,79 @@ def write_report(
 
     def fill(stage: Path) -> None:
         say("writing figures and data")
-        blocks = _write_all(res, stage, processes)
-        say("writing report.md and report.html")
-        (stage / "report.md").write_text(_markdown(blocks), encoding="utf-8")
-        (stage / "report.html").write_text(_html(blocks, stage), encoding="utf-8")
+        _pages(_write_all(res, stage, processes), stage, say)
 
     target, _ = publish_folder(out, fill, force)
     return target
 
 
-def _write_all(res: PaperResults, d: Path, processes: int | None = None) -> list[Block]:
+def reproduce(
+    out: str | Path,
+    system: HubBeam | None = None,
+    progress: Progress | None = None,
+    force: bool = False,
+    processes: int | None = None,
+) -> tuple[Path, PaperResults]:
+    """``flexhub paper``: compute the reproduction and write it into ``out``, the two overlapped.
+
+    The files are those of ``write_report(compute(system), out, ...)``, written the same way
+    (old report or new, never mixed). Figs. 4–6, more than half of the drawing, need only the
+    models and their frequency responses, so these are computed first; with two processes
+    (``processes`` as in :func:`write_report`) a forked child draws those three figures while
+    this process computes the rest, writes the data files and draws the other figures.
+
+    Returns
+    -------
+    (path, results)
+        The real target folder and the results (:func:`flexhub.report.paper.compute`).
+    """
+    say = progress or (lambda _msg: None)
+
+    def fill(stage: Path) -> PaperResults:
+        m = paper_models(system)
+        say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
+        responses = frequency_responses(m)
+        early = _bode_jobs(m.system, responses, m.w_exact, stage)
+        with drawn_meanwhile(early, processes):  # the child starts on Figs. 4-6 now
+            res = compute(progress=progress, models=m, responses=responses)
+            say("writing figures and data")
+            blocks = _write_all(res, stage, 1, drawn={job.path.name for job in early})
+        _pages(blocks, stage, say)
+        return res
+
+    target, res = publish_folder(out, fill, force)
+    return target, res
+
+
+def _pages(blocks: list[Block], d: Path, say: Progress) -> None:
+    say("writing report.md and report.html")
+    (d / "report.md").write_text(_markdown(blocks), encoding="utf-8")
+    (d / "report.html").write_text(_html(blocks, d), encoding="utf-8")
+
+
+def _write_all(
+    res: PaperResults, d: Path, processes: int | None = None, drawn: Collection[str] = ()
+) -> list[Block]:
     """Every figure, table and data file of the report into ``d``; the page as blocks.
 
-    The sections list their data files and their figures; then both are written together
-    (:func:`flexhub.report.figures.draw_all`): the data files here while a forked child
-    starts on its share of the figures.
+    The data files are written here while a forked child starts on its share of the figures
+    (:func:`flexhub.report.figures.draw_all`). ``drawn``: names of figures drawn elsewhere,
+    left out.
     """
+    blocks, figs, files = sections(res, d)
+
+    def write_files() -> None:
+        for write in files:
+            write()
+
+    draw_all(
+        [job for job in figs if job.path.name not in drawn], processes, write_files, _FILES_COST
+    )
+    return blocks
+
+
+def sections(res: PaperResults, d: Path) -> tuple[list[Block], list[FigureJob], Files]:
+    """The report's page as blocks, its figures and its data files for ``d``, none written."""
     figs: list[FigureJob] = []
     files: Files = []
     blocks = _intro(res, d, files)
@@ -110,18 +176,12 @@ def _write_all(res: PaperResults, d: Path, processes: int | None = None) -> list
     blocks += _table2(res, d, files)
     blocks += _convergence(res, d, figs, files)
     _results_json(res, d, errors, files)
-
-    def write_files() -> None:
-        for write in files:
-            write()
-
-    draw_all(figs, processes, write_files, _FILES_COST)
-    return blocks
+    return blocks, figs, files
 
 
-def _units(res: PaperResults) -> tuple[str, str]:
+def _units(system: HubBeam) -> tuple[str, str]:
     """Display units of length and torque (the seed's when the system says so)."""
-    u = res.system.units
+    u = system.units
     return ("ft" if "ft" in u else "length"), ("lbf·ft" if "lbf" in u else "torque")
 
 
@@ -181,7 +241,7 @@ def _figs_2_3(
     res: PaperResults, d: Path, figs: list[FigureJob], files: Files
 ) -> tuple[list[Block], dict[str, float]]:
     """Figs. 2–3: the GSS closed form against RK45, with the printed form on s = jω."""
-    lu, _ = _units(res)
+    lu, _ = _units(res.system)
     blocks: list[Block] = [("h2", "Figs. 2–3: GSS closed form against numerical integration")]
     real, jw = res.checks["real"], res.checks["jw"]
     title_jw = f"z₃(x) on s = jω, ω = {res.jw_omega:.3g} rad/s, θ̄ = 0.1"
@@ -267,9 +327,39 @@ def _figs_2_3(
     return blocks, {"real_s": err_r, "jw": err_j, "printed_form_jw": seed_j}
 
 
+#: Figs. 4–6: file, caption and relative cost (more crossings, more ticks) of each band.
+_BODE = {
+    "mode1": ("fig4_mode1.png", "Fig. 4 — around the first flexible mode", 2.5),
+    "mode2": ("fig5_mode2.png", "Fig. 5 — around the second flexible mode", 2.5),
+    "modes3to6": ("fig6_modes3to6.png", "Fig. 6 — modes 3 to 6", 3.5),
+}
+
+
+def _bode_jobs(
+    system: HubBeam, responses: Responses, markers: Iterable[float], d: Path
+) -> list[FigureJob]:
+    """Figs. 4–6, which need only the frequency responses and the exact frequencies."""
+    lu, tu = _units(system)
+    return [
+        FigureJob(
+            d / fname,
+            functools.partial(
+                _bode,
+                [responses[band]["tip"], responses[band]["hub"]],
+                ["tip deflection ȳ(L)/u", "hub angle θ/u"],
+                [f"{lu}/({tu})", f"rad/({tu})"],
+                caption,
+                markers=[float(w) for w in markers],
+            ),
+            cost,
+        )
+        for band, (fname, caption, cost) in _BODE.items()
+    ]
+
+
 def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob], files: Files) -> list[Block]:
     """Figs. 4–6: exact, assumed-modes and finite-element frequency responses."""
-    lu, tu = _units(res)
+    lu, tu = _units(res.system)
     blocks: list[Block] = [("h2", "Figs. 4–6: frequency responses, exact against approximations")]
     blocks.append(
         (
@@ -279,27 +369,9 @@ def _figs_4_6(res: PaperResults, d: Path, figs: list[FigureJob], files: Files) -
             f"Tip deflection ȳ(L)/u in {lu}/({tu}) and hub angle θ/u in rad/({tu}).",
         )
     )
-    names = {
-        "mode1": ("fig4_mode1.png", "Fig. 4 — around the first flexible mode"),
-        "mode2": ("fig5_mode2.png", "Fig. 5 — around the second flexible mode"),
-        "modes3to6": ("fig6_modes3to6.png", "Fig. 6 — modes 3 to 6"),
-    }
-    for band, (fname, caption) in names.items():
+    figs += _bode_jobs(res.system, res.responses, [r["exact"] for r in res.table2], d)
+    for band, (fname, caption, _) in _BODE.items():
         cols = res.responses[band]
-        figs.append(
-            FigureJob(
-                d / fname,
-                functools.partial(
-                    _bode,
-                    [cols["tip"], cols["hub"]],
-                    ["tip deflection ȳ(L)/u", "hub angle θ/u"],
-                    [f"{lu}/({tu})", f"rad/({tu})"],
-                    caption,
-                    markers=[r["exact"] for r in res.table2],
-                ),
-                3.5 if band == "modes3to6" else 2.5,  # more crossings, more ticks
-            )
-        )
         blocks.append(("img", fname, caption))
         header = ["omega_rad_s"]
         data = [cols["tip"][0].omega]
