@@ -222,6 +222,28 @@ def test_paper_data_agree_with_the_library(paper_dir):
     assert "this is not Table 1's system" not in md
 
 
+def test_no_truncation_verdict_fails_when_the_exact_values_are_off():
+    """The last claim's verdict is computed: finite elements must keep converging to the
+    exact frequencies at their h^4 rate. Exact values off by 1e-9 (relative) make that
+    fall stop, or flip the sign, at the finest size, and the verdict turns."""
+    import dataclasses
+
+    from flexhub.exact.gss import GSS
+    from flexhub.report import paper
+
+    res = paper.compute()
+    assert res.claims[4].holds is True
+    fe = res.convergence["fem"]
+    for delta in (1e-9, -1e-9):
+        off = dataclasses.replace(fe, exact=fe.exact * (1 + delta))
+        bad = dataclasses.replace(res, convergence={**res.convergence, "fem": off})
+        assert paper._claims(bad, GSS(res.system))[4].holds is False, delta
+    # a thousandth of the finest error is not enough to turn it
+    tiny = dataclasses.replace(fe, exact=fe.exact * (1 + 1e-3 * np.min(fe.errors[-1])))
+    ok = dataclasses.replace(res, convergence={**res.convergence, "fem": tiny})
+    assert paper._claims(ok, GSS(res.system))[4].holds is True
+
+
 def test_paper_json_is_results_json(tmp_path):
     proc = run("paper", "--out", str(tmp_path / "p"), "--quiet", "--json")
     assert proc.stderr == ""

@@ -242,6 +242,13 @@ def _claims(res: PaperResults, gss: GSS) -> list[Claim]:
     g_ex = complex(ExactModel(res.system).hub_angle(1j * w6))
     gss_err = abs(g_gss / g_ex - 1)
     sl6 = float(gss.sigma_L(1j * w6))
+    fe = res.convergence["fem"]
+    e_fe, n_fe = fe.errors, fe.sizes
+    with np.errstate(invalid="ignore", divide="ignore"):  # a sign change: NaN, no rate
+        local = np.log(e_fe[-2] / e_fe[-1]) / np.log(n_fe[-1] / n_fe[-2])
+    # Hermite cubics converge as h^4 to the true frequencies: an error of the exact values
+    # above the finest element error would stop that fall (a floor) or flip the sign.
+    no_floor = bool(np.all(e_fe[-1] > 0) and np.all(local > 3.5))
     return [
         Claim(
             "The closed form solution is verified versus numerical integration of the GSS "
@@ -275,10 +282,14 @@ def _claims(res: PaperResults, gss: GSS) -> list[Claim]:
         ),
         Claim(
             "The closed form solution proves to be more accurate with no truncation errors.",
-            True,
+            no_floor,
             "The exact model's frequencies are roots of its characteristic equation "
-            f"(certified by Wittrick–Williams counting); 20 assumed modes miss modes {bad} by "
-            f"more than {CAPTURED:.0e}. The paper's GSS closed form itself loses digits at "
+            f"(certified by Wittrick–Williams counting), and finite elements converge to them "
+            f"with no floor: from E = {n_fe[-2]} to {n_fe[-1]} every mode's error still falls "
+            f"as h^{np.nanmin(local):.2f} to h^{np.nanmax(local):.2f} (Hermite cubics: h^4), "
+            f"to {np.min(np.abs(e_fe[-1])):.1e}–{np.max(np.abs(e_fe[-1])):.1e}. 20 assumed "
+            f"modes miss modes {bad} by more than {CAPTURED:.0e}. The paper's GSS closed form "
+            "itself loses digits at "
             f"high frequency by cancellation: near mode 6 (ω = {w6:.4g} rad/s, "
             f"|σ|L = {sl6:.1f}) its θ/u differs from flexhub's scaled exact form by "
             f"{gss_err:.1e} relative.",
