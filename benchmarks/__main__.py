@@ -248,6 +248,71 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     return out
 
 
+def bench_blas_threads(repeat: int) -> dict[str, Any]:
+    """3b. Small dense linear algebra on a busy machine: BLAS at its default thread count
+    against one thread (:mod:`flexhub.lti.blas`), side by side, while one other process
+    keeps one of the cores busy (as on a shared machine, or beside the report's child)."""
+    from flexhub.lti import blas
+
+    system = HubBeam.paper()
+
+    def work() -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IllConditionedWarning)
+            AssumedModesModel(system, 20).natural_frequencies(6)
+        FiniteElementModel(system, 100).natural_frequencies(20)
+
+    if blas.ThreadpoolController is None:
+        return {"available": False}
+    controller = blas.ThreadpoolController()
+    default = sorted({int(i["num_threads"]) for i in controller.info() if i["user_api"] == "blas"})
+
+    def unlimited() -> None:
+        saved, blas.ThreadpoolController = blas.ThreadpoolController, None
+        saved_controller, blas._controller = blas._controller, None
+        try:
+            work()
+        finally:
+            blas.ThreadpoolController, blas._controller = saved, saved_controller
+
+    idle_default, idle_one = timeit_pair(unlimited, work, repeat)
+    pid = os.fork()
+    if pid == 0:  # the other process: a busy loop until it is killed
+        while True:
+            pass
+    try:
+        busy_default, busy_one = timeit_pair(unlimited, work, repeat)
+    finally:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+    return {
+        "available": True,
+        "default_threads": default,
+        "idle_default": idle_default,
+        "idle_one": idle_one,
+        "busy_default": busy_default,
+        "busy_one": busy_one,
+    }
+
+
+def bench_import(repeat: int) -> dict[str, float]:
+    """9. ``import flexhub`` in a new interpreter, and its first model, beside the
+    interpreter alone and numpy's own import (the floor of anything that computes)."""
+    import subprocess
+
+    def cmd(code: str) -> Callable[[], None]:
+        return lambda: subprocess.run([sys.executable, "-c", code], check=True)
+
+    bare, numpy_, flex, model = timeit_side(
+        cmd("pass"),
+        cmd("import numpy"),
+        cmd("import flexhub"),
+        cmd("import flexhub; flexhub.ExactModel(flexhub.HubBeam.paper())"),
+        repeat=repeat,
+    )
+    return {"python": bare, "numpy": numpy_, "flexhub": flex, "first_model": model}
+
+
 def bench_paper(repeat: int) -> dict[str, float]:
     """4. flexhub paper end to end (compute and write everything, as the CLI does), as it runs
     by default and all in this one process; beside them the floor of the serial run, the
@@ -542,6 +607,16 @@ def markdown(res: dict[str, Any]) -> str:
             f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms (floor: "
             f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms) | | {t / fl:.3g}× floor |"
         )
+    bt = res["blas_threads"]
+    if bt.get("available"):
+        lines.append(
+            f"| 3b. assumed modes N=20 + FE E=100 frequencies, one other core busy |"
+            f" one BLAS thread (`flexhub.lti.blas`): {1e3 * bt['busy_one']:.1f} ms (idle machine:"
+            f" {1e3 * bt['idle_one']:.1f} ms) | default"
+            f" {'/'.join(map(str, bt['default_threads']))} threads:"
+            f" {1e3 * bt['busy_default']:.1f} ms (idle: {1e3 * bt['idle_default']:.1f} ms) |"
+            f" {bt['busy_default'] / bt['busy_one']:.3g}× |"
+        )
     pp = res["paper_seconds"]
     lines.append(
         f"| 4. `flexhub paper` end to end | {pp['default']:.2f} s (figures in {pp['processes']}"
@@ -620,6 +695,13 @@ def markdown(res: dict[str, Any]) -> str:
             f"the cluster) | serial: {sw['serial_damped_seconds']:.2f} s | "
             f"{sw['serial_damped_seconds'] / sw['dask_seconds']:.3g}× |"
         )
+    im = res["import"]
+    lines.append(
+        f"| 9. `import flexhub`, new interpreter | {1e3 * im['flexhub']:.0f} ms (floor: the"
+        f" interpreter alone, {1e3 * im['python']:.0f} ms); with its first `ExactModel`:"
+        f" {1e3 * im['first_model']:.0f} ms (numpy alone: {1e3 * im['numpy']:.0f} ms) | |"
+        f" {(im['flexhub'] - im['python']) * 1e3:.0f} ms over the interpreter |"
+    )
     lines += [
         "",
         f"Closed-loop poles: {fb['ratio_to_one_evaluation']:.0f}× the cost of one evaluation "
@@ -689,12 +771,14 @@ def main(argv: list[str] | None = None) -> int:
         ("frf", lambda: bench_frf(sizes, repeat)),
         ("modes", lambda: bench_modes(sizes, repeat)),
         ("assumed_modes", lambda: bench_assumed_modes(sizes, repeat)),
+        ("blas_threads", lambda: bench_blas_threads(repeat)),
         ("paper_seconds", lambda: bench_paper(1 if args.smoke else 3)),
         ("deflection", lambda: bench_deflection(sizes, repeat)),
         ("fe_transfer", lambda: bench_fe_transfer(sizes, repeat)),
         ("feedback", lambda: bench_feedback(sizes, repeat)),
         ("time", lambda: bench_time(sizes, repeat)),
         ("sweep", lambda: bench_sweep(sizes, repeat)),
+        ("import", lambda: bench_import(repeat)),
     ]
     for key, func in steps:
         print(f"running {key} ...", file=sys.stderr, flush=True)
