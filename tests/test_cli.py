@@ -242,6 +242,9 @@ def test_no_truncation_verdict_fails_when_the_exact_values_are_off():
     tiny = dataclasses.replace(fe, exact=fe.exact * (1 + 1e-3 * np.min(fe.errors[-1])))
     ok = dataclasses.replace(res, convergence={**res.convergence, "fem": tiny})
     assert paper._claims(ok, GSS(res.system))[4].holds is True
+    # models of one system and another system: refused, naming the parameter
+    with pytest.raises(ValueError, match="system must be the models' system"):
+        paper.compute(res.system.replace(tip_mass=0.0), models=paper.paper_models())
 
 
 def test_paper_json_is_results_json(tmp_path):

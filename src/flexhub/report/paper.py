@@ -249,6 +249,8 @@ def _claims(res: PaperResults, gss: GSS) -> list[Claim]:
     # Hermite cubics converge as h^4 to the true frequencies: an error of the exact values
     # above the finest element error would stop that fall (a floor) or flip the sign.
     no_floor = bool(np.all(e_fe[-1] > 0) and np.all(local > 3.5))
+    finite = local[np.isfinite(local)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (np.nan, np.nan)
     return [
         Claim(
             "The closed form solution is verified versus numerical integration of the GSS "
@@ -286,7 +288,7 @@ def _claims(res: PaperResults, gss: GSS) -> list[Claim]:
             "The exact model's frequencies are roots of its characteristic equation "
             f"(certified by Wittrick–Williams counting), and finite elements converge to them "
             f"with no floor: from E = {n_fe[-2]} to {n_fe[-1]} every mode's error still falls "
-            f"as h^{np.nanmin(local):.2f} to h^{np.nanmax(local):.2f} (Hermite cubics: h^4), "
+            f"as h^{lo:.2f} to h^{hi:.2f} (Hermite cubics: h^4), "
             f"to {np.min(np.abs(e_fe[-1])):.1e}–{np.max(np.abs(e_fe[-1])):.1e}. 20 assumed "
             f"modes miss modes {bad} by more than {CAPTURED:.0e}. The paper's GSS closed form "
             "itself loses digits at "
