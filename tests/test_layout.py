@@ -5,7 +5,8 @@ the linear-system building blocks, the exact and approximate models, what acts o
 outside (feedback), studies across models, presentation. A module may import its own package
 and any lower layer at the top; nothing imports upward there, and the exact and approximate
 models do not import each other. Inside functions, only optional third-party extras are
-imported, plus the few listed cycle-breakers below, each with its reason.
+imported, plus the few listed cycle-breakers below and the CLI's per-command imports, each
+with its reason.
 """
 
 import ast
@@ -62,6 +63,17 @@ CYCLE_BREAKERS = {
     ("model", "feedback.controllers"): "annotation of Model.closed_loop",
     ("lti.frequency_response", "plotting"): "FrequencyResponse.plot, as python-control's",
     ("feedback.locus", "plotting"): "RootLocus.plot, the same presentation hook",
+}
+
+# (cli, imported module): imported by the commands that use it, so that ``flexhub --help`` and
+# the light commands (``system``, ``modes``, ``frf`` on the exact model) start without scipy
+# (1 s -> 0.3 s for --help); each brings scipy.linalg or scipy.optimize
+CLI_DEFERRED = {
+    ("cli", "plotting"): "the commands that draw (--plot, slew, sweep)",
+    ("cli", "approx.assumed_modes"): "the approximate models (--method assumed-modes / fem)",
+    ("cli", "studies.convergence"): "the approximate models and `compare`",
+    ("cli", "feedback.closed_loop"): "`loop` and `slew` (scipy.optimize for the margins)",
+    ("cli", "report.write"): "`paper` (all of the models)",
 }
 
 
@@ -133,7 +145,7 @@ def test_imports_point_down_and_sit_at_the_top(mod, path):
             continue  # the top layer: its TYPE_CHECKING imports (for the lazy exports) point down
         if not top:
             key = (mod, target)
-            assert key in CYCLE_BREAKERS, (
+            assert key in CYCLE_BREAKERS or key in CLI_DEFERRED, (
                 f"{mod}:{line} imports flexhub.{target} inside a function: move it to the top "
                 "(or, for a real cycle, list it in CYCLE_BREAKERS with the reason)"
             )
@@ -149,6 +161,20 @@ def test_imports_point_down_and_sit_at_the_top(mod, path):
         assert top or name in OPTIONAL or (mod, name) in DEFERRED, (
             f"{mod} imports {name} inside a function: only optional extras may be imported there"
         )
+
+
+def test_the_cli_starts_without_scipy():
+    """``flexhub --help`` and the light commands: scipy only where a command needs it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, flexhub.cli; heavy = [m for m in ('scipy', 'matplotlib', 'flexhub.approx',"
+        " 'flexhub.feedback.closed_loop', 'flexhub.report.write') if m in sys.modules];"
+        "assert not heavy, heavy"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_the_checker_catches_an_upward_import(tmp_path):

@@ -21,20 +21,22 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from . import plotting
 from ._version import __version__
-from .approx.assumed_modes import IllConditionedWarning
 from .exact.transfer import ExactModel
-from .feedback.closed_loop import ExactClosedLoop
 from .feedback.controllers import PD
 from .lti.profiles import VersineAngle, rest_to_rest
 from .lti.roots import CertificationError
 from .model import MAX_COUNT, Model, Output
 from .report.files import OutputError, check_target, dumps, terminate_as_interrupt, write_file
-from .report.write import reproduce
-from .studies.convergence import convergence, make_model
 from .studies.sweep import progress_bar, sweep
 from .system import HubBeam
+
+
+def _plotting() -> Any:
+    """:mod:`flexhub.plotting`, imported by the commands that draw (it brings scipy)."""
+    from . import plotting
+
+    return plotting
 
 
 class UsageError(Exception):
@@ -51,6 +53,9 @@ def _system(args: argparse.Namespace) -> HubBeam:
 
 
 def _model(system: HubBeam, method: str, size: int | None) -> Model:
+    from .approx.assumed_modes import IllConditionedWarning
+    from .studies.convergence import make_model
+
     if method == "exact":
         return ExactModel(system)
     default = {"assumed-modes": 20, "fem": 40}[method]
@@ -72,7 +77,7 @@ def _save_plot(fig: Any, path: str) -> None:
     """Render a figure to PNG in a temporary folder, then write it atomically to ``path``."""
     with tempfile.TemporaryDirectory() as tmp:
         png = Path(tmp) / "plot.png"
-        plotting.save(fig, str(png))
+        _plotting().save(fig, str(png))
         _atomic_write(path, data=png.read_bytes())
 
 
@@ -146,6 +151,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     def say(msg: str) -> None:
         if not args.quiet:
             print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    from .report.write import reproduce
 
     out, _ = reproduce(args.out, _system(args), progress=say, force=args.force)
     say(f"done: {out / 'report.html'}")
@@ -248,7 +255,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
     if args.plot:
         _need_matplotlib("--plot")
         unit = "" if out.kind == "bending_moment" else out.units
-        fig = plotting.bode_plot([[fr]], [f"{out.label}, {model.name}"], [unit])[0]
+        fig = _plotting().bode_plot([[fr]], [f"{out.label}, {model.name}"], [unit])[0]
         _save_plot(fig, args.plot)
     if args.csv:
         _atomic_write(args.csv, buf.getvalue())
@@ -272,6 +279,8 @@ def cmd_frf(args: argparse.Namespace) -> int:
 
 
 def cmd_loop(args: argparse.Namespace) -> int:
+    from .feedback.closed_loop import ExactClosedLoop
+
     s = _system(args)
     model = _model(s, args.method, args.size)
     loop = model.closed_loop(PD(args.kp, args.kd), sensor=args.sensor)
@@ -281,7 +290,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
     cert = loop.certificate(args.n) if isinstance(loop, ExactClosedLoop) else None
     if args.plot:
         _need_matplotlib("--plot")
-        fig = plotting.loop_plot(loop, args.n)[0]
+        fig = _plotting().loop_plot(loop, args.n)[0]
         _save_plot(fig, args.plot)
     if args.json:
         data = {
@@ -346,6 +355,8 @@ def cmd_slew(args: argparse.Namespace) -> int:
 
 
 def _slew(args: argparse.Namespace, s: HubBeam, bar: Any, n_frames: int) -> int:
+    from .feedback.closed_loop import ExactClosedLoop
+
     def step(k: int = 1) -> None:
         if bar is not None:
             bar.update(k)
@@ -371,7 +382,7 @@ def _slew(args: argparse.Namespace, s: HubBeam, bar: Any, n_frames: int) -> int:
     step()
     if args.plot:
         _need_matplotlib("--plot")
-        fig = plotting.time_plot(resp)[0]
+        fig = _plotting().time_plot(resp)[0]
         _save_plot(fig, args.plot)
         step()
     if args.csv:
@@ -385,7 +396,9 @@ def _slew(args: argparse.Namespace, s: HubBeam, bar: Any, n_frames: int) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             movie = Path(tmp) / f"slew{suffix}"
             frames = np.linspace(0.0, t_end, n_frames)
-            plotting.animate_slew(model, profile, frames, str(movie), progress=lambda i, n: step())
+            _plotting().animate_slew(
+                model, profile, frames, str(movie), progress=lambda i, n: step()
+            )
             _atomic_write(args.animate, data=movie.read_bytes())
     if args.json:
         print(resp.to_json())
@@ -406,6 +419,8 @@ def _slew(args: argparse.Namespace, s: HubBeam, bar: Any, n_frames: int) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .studies.convergence import convergence
+
     s = _system(args)
     results = [
         convergence(s, m, args.sizes, args.n, hub=args.hub) for m in ("assumed-modes", "fem")
@@ -508,7 +523,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         ds.assign(cols).to_netcdf(buf, engine="scipy")
         _atomic_write(args.netcdf, data=buf.getvalue())
     if args.plot:
-        fig = plotting.sweep_plot(ds.assign(cols), wanted[0][0])
+        fig = _plotting().sweep_plot(ds.assign(cols), wanted[0][0])
         _save_plot(fig, args.plot)
     text = table.to_csv(float_format="%.17g")
     if args.csv:
