@@ -144,6 +144,14 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         }
     except ImportError:
         kernels, compiled_diff = [], {}
+    # the two regimes apart, the same number of points each: λ ≤ 1.5 (the series branch)
+    # and λ > 1.5, on s = jω, timed in turn
+    half = big.size // 2
+    s_series = 1j * system.frequency_scale * np.geomspace(1e-3, 1.5, half) ** 2
+    s_rest = 1j * system.frequency_scale * np.geomspace(1.5 * (1 + 1e-12), 40.0, half) ** 2
+    t_series, t_rest = timeit_side(
+        lambda: exact.hub_angle(s_series), lambda: exact.hub_angle(s_rest), repeat=repeat
+    )
     t_big, t_floor, *t_kern = timeit_side(
         lambda: exact.hub_angle(s_big),
         lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)),
@@ -164,6 +172,8 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     return {
         "scipy_signal_points_per_s": n / t_sig,
         "floor_ns_per_point": 1e9 * t_floor / big.size,
+        "series_ns_per_point": 1e9 * t_series / half,
+        "rest_ns_per_point": 1e9 * t_rest / half,
         "complex_ns_per_point": 1e9 * t_cbig / big.size,
         "complex_floor_ns_per_point": 1e9 * t_cfloor / big.size,
         "points": n,
@@ -552,6 +562,10 @@ def markdown(res: dict[str, Any]) -> str:
         f"a point (floor: numpy's exp, cos, sin on the same λ, "
         f"{f['floor_ns_per_point']:.0f} ns) | | "
         f"{f['exact_ns_per_point_at_big'] / f['floor_ns_per_point']:.2g}× floor |",
+        f"| 1. same, the two regimes apart ({f['big_points'] // 2} points each) | λ ≤ 1.5 (the "
+        f"series, a ratio of two polynomials in μ): {f['series_ns_per_point']:.0f} ns a point | "
+        f"λ > 1.5: {f['rest_ns_per_point']:.0f} ns a point | "
+        f"{f['series_ns_per_point'] / f['rest_ns_per_point']:.2g}× |",
         *(
             [
                 f"| 1. same, compiled kernels (`flexhub[fast]`, `FLEXHUB_COMPILED=1`) | "
