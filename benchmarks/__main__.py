@@ -357,12 +357,31 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     exact = ExactModel(system)
     x = np.linspace(0.0, system.length, sizes["defl_x"])
     w = np.geomspace(0.1, 1000.0, sizes["defl_w"])
-    t = timeit(lambda: exact.deflection(1j * w[:, None], x[None, :]), repeat)
     # the floor: e^{−λx̂}, e^{−λ(1−x̂)} and e^{iλx̂} (cos, sin) at every point
     lx = np.sqrt(w / system.frequency_scale)[:, None] * (x / system.length)[None, :]
     lam = np.sqrt(w / system.frequency_scale)[:, None]
-    t_floor = timeit(lambda: (np.exp(-lx), np.exp(lx - lam), np.cos(lx), np.sin(lx)), repeat)
-    t_moment = timeit(lambda: exact.bending_moment(1j * w[:, None], x[None, :]), repeat)
+    sg, xg = 1j * w[:, None], x[None, :]
+    t, t_slope, t_moment, t_floor = timeit_side(
+        lambda: exact.deflection(sg, xg),
+        lambda: exact.slope(sg, xg),
+        lambda: exact.bending_moment(sg, xg),
+        lambda: (np.exp(-lx), np.exp(lx - lam), np.cos(lx), np.sin(lx)),
+        repeat=repeat,
+    )
+    # linear in the number of points: the same x, 10× and 100× fewer and more frequencies
+    scaling = []
+    for nw in sizes["defl_scaling_w"]:
+        ws = np.geomspace(0.1, 1000.0, nw)
+        ls = np.sqrt(ws / system.frequency_scale)[:, None] * (x / system.length)[None, :]
+        ss_, fl = 1j * ws[:, None], np.sqrt(ws / system.frequency_scale)[:, None]
+        tp, tf = timeit_side(
+            lambda ss_=ss_: exact.deflection(ss_, xg),
+            lambda ls=ls, fl=fl: (np.exp(-ls), np.exp(ls - fl), np.cos(ls), np.sin(ls)),
+            repeat=max(1, repeat // 2),
+        )
+        scaling.append(
+            {"points": nw * x.size, "ns_per_point": 1e9 * tp / (nw * x.size), "ratio": tp / tf}
+        )
     # accuracy: the real-axis route against the complex 5×5 route (s nudged off the axis);
     # the tests hold both to mpmath
     g = exact.deflection(1j * w[:, None], x[None, :])
@@ -378,6 +397,8 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "frequencies": w.size,
         "seconds": t,
         "moment_seconds": t_moment,
+        "slope_seconds": t_slope,
+        "scaling": scaling,
         "points_per_s": x.size * w.size / t,
         "agreement_with_complex_route": agree,
         "tip_frf_ns_per_frequency": 1e9 * t_tip / wt.size,
@@ -512,6 +533,7 @@ FULL = {
     "am": [20, 100, 200],
     "defl_x": 100,
     "defl_w": 10_000,
+    "defl_scaling_w": [100, 100_000],
     "cl_poles": 100,
     "cl_elements": 100,
     "sweep_grid": 100,
@@ -530,6 +552,7 @@ SMOKE = {
     "am": [5, 10],
     "defl_x": 5,
     "defl_w": 20,
+    "defl_scaling_w": [4, 100],
     "cl_poles": 10,
     "cl_elements": 10,
     "sweep_grid": 4,
@@ -646,6 +669,16 @@ def markdown(res: dict[str, Any]) -> str:
         f"exponentials at every point, {d['floor_seconds']:.3f} s) | | "
         f"{d['seconds'] / d['floor_seconds']:.3g}× floor |"
     )
+    lines.append(
+        f"| 5. slope, same grid | {d['slope_seconds']:.3f} s | | "
+        f"{d['slope_seconds'] / d['floor_seconds']:.3g}× floor |"
+    )
+    for sc in d["scaling"]:
+        lines.append(
+            f"| 5. deflection, {sc['points']:.0e} points (same x) | {sc['ns_per_point']:.0f} ns a"
+            f" point ({1e9 * d['seconds'] / (d['positions'] * d['frequencies']):.0f} ns at"
+            f" {d['positions'] * d['frequencies']:.0e}) | | {sc['ratio']:.3g}× floor |"
+        )
     lines.append(
         f"| 5. bending moment, same grid | {d['moment_seconds']:.3f} s (deflection agrees with "
         f"the complex 5×5 route to {d['agreement_with_complex_route']:.1e} of its largest) | | "
