@@ -152,6 +152,16 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     t_series, t_rest = timeit_side(
         lambda: exact.hub_angle(s_series), lambda: exact.hub_angle(s_rest), repeat=repeat
     )
+    ref = _reference()
+    mp_err, n_mp = None, 0
+    if ref is not None:  # accuracy: sampled points of the grid against the mpmath BVP
+        pick = np.unique(np.geomspace(1, big.size, sizes["frf_mp"]).astype(int) - 1)
+        g = exact.hub_angle(s_big[pick])
+        mp_err = max(
+            abs(complex(g[i]) / ref.reference(system, complex(s_big[k]))["theta"] - 1)
+            for i, k in enumerate(pick)
+        )
+        n_mp = int(pick.size)
     t_big, t_floor, *t_kern = timeit_side(
         lambda: exact.hub_angle(s_big),
         lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)),
@@ -172,6 +182,8 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     return {
         "scipy_signal_points_per_s": n / t_sig,
         "floor_ns_per_point": 1e9 * t_floor / big.size,
+        "mp_max_rel_error": mp_err,
+        "mp_points": n_mp,
         "series_ns_per_point": 1e9 * t_series / half,
         "rest_ns_per_point": 1e9 * t_rest / half,
         "complex_ns_per_point": 1e9 * t_cbig / big.size,
@@ -192,27 +204,60 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     }
 
 
+def _reference() -> Any:
+    """The tests' mpmath references (``tests/reference.py``, written apart from the code under
+    test), or ``None`` without mpmath."""
+    import importlib.util
+
+    try:
+        import mpmath  # noqa: F401
+    except ImportError:
+        return None
+    path = HERE.parent / "tests" / "reference.py"
+    spec = importlib.util.spec_from_file_location("flexhub_tests_reference", path)
+    if spec is None or spec.loader is None:
+        return None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _modes_against_mpmath(exact: ExactModel, modes: list[int]) -> dict[str, float] | None:
+    """Relative error of sampled exact frequencies against mpmath roots (by mode number)."""
+    ref = _reference()
+    if ref is None:
+        return None
+    w = exact.natural_frequencies(max(modes))
+    fs = exact.system.frequency_scale
+    out = {}
+    for k in modes:
+        lam = ref.roots_mp(exact.system, [float(np.sqrt(w[k - 1] / fs))], "free")[0]
+        out[str(k)] = float(abs(w[k - 1] / (fs * lam**2) - 1))
+    return out
+
+
 def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
     exact = ExactModel(system)
     from flexhub.exact.functions import characteristic_one, characteristic_real
 
-    out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}}
+    out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}, "one_function_seconds": {}}
     for n in sizes["modes"]:
-        # a fresh model each time: ExactModel remembers the frequencies it has computed
-        out["exact_seconds"][str(n)] = timeit(
-            lambda n=n: ExactModel(system).natural_frequencies(n), repeat
-        )
-        # the floor: one evaluation of the characteristic functions at n points
         lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
-        out["floor_seconds"][str(n)] = timeit(
-            lambda lam=lam: characteristic_real(lam, *system.dimensionless), repeat
+        # a fresh model each time (ExactModel remembers the frequencies it has computed),
+        # timed in turn with the floor: one evaluation of the characteristic functions the
+        # count needs at n points, and the leaner one, the one function refined on, alone
+        t, fl, one = timeit_side(
+            lambda n=n: ExactModel(system).natural_frequencies(n),
+            lambda lam=lam: characteristic_real(lam, *system.dimensionless),
+            lambda lam=lam: characteristic_one(lam, system.dimensionless, "free"),
+            repeat=repeat,
         )
-        # and the leaner floor: the one function the roots are refined on, alone
-        out.setdefault("one_function_seconds", {})[str(n)] = timeit(
-            lambda lam=lam: characteristic_one(lam, system.dimensionless, "free"), repeat
-        )
+        out["exact_seconds"][str(n)] = t
+        out["floor_seconds"][str(n)] = fl
+        out["one_function_seconds"][str(n)] = one
+    out["mp_rel_error"] = _modes_against_mpmath(exact, sizes["modes_mp"])
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)
     fem_rows = []
@@ -531,6 +576,8 @@ FULL = {
     "fem_modes": 100,
     "fem_elements": [100, 200, 400, 600, 2000, 5000],
     "am": [20, 100, 200],
+    "modes_mp": [1, 10, 100, 1000],
+    "frf_mp": 40,
     "defl_x": 100,
     "defl_w": 10_000,
     "defl_scaling_w": [100, 100_000],
@@ -550,6 +597,8 @@ SMOKE = {
     "fem_modes": 10,
     "fem_elements": [20],
     "am": [5, 10],
+    "modes_mp": [1, 10],
+    "frf_mp": 5,
     "defl_x": 5,
     "defl_w": 20,
     "defl_scaling_w": [4, 100],
@@ -583,7 +632,9 @@ def markdown(res: dict[str, Any]) -> str:
         f"{f['exact_points_per_s'] / f['scipy_signal_points_per_s']:.0f}× |",
         f"| 1. θ/u on s = jω, {f['big_points']} points | {f['exact_ns_per_point_at_big']:.0f} ns "
         f"a point (floor: numpy's exp, cos, sin on the same λ, "
-        f"{f['floor_ns_per_point']:.0f} ns) | | "
+        f"{f['floor_ns_per_point']:.0f} ns; largest relative error at "
+        f"{f['mp_points']} sampled points against mpmath: "
+        f"{f['mp_max_rel_error'] if f['mp_max_rel_error'] is not None else float('nan'):.1e}) | | "
         f"{f['exact_ns_per_point_at_big'] / f['floor_ns_per_point']:.2g}× floor |",
         f"| 1. same, the two regimes apart ({f['big_points'] // 2} points each) | λ ≤ 1.5 (the "
         f"series, a ratio of two polynomials in μ): {f['series_ns_per_point']:.0f} ns a point | "
@@ -628,6 +679,12 @@ def markdown(res: dict[str, Any]) -> str:
             f"the one function refined on, alone, {1e3 * one:.2f} ms: {t / one:.3g}×) | | "
             f"{t / fl:.3g}× floor |"
         )
+    if mo.get("mp_rel_error"):
+        errs = ", ".join(
+            f"mode {k}: {e:.1e}" if e else f"mode {k}: 0 (the same double)"
+            for k, e in mo["mp_rel_error"].items()
+        )
+        lines.append(f"| 2. accuracy of those frequencies against mpmath roots | {errs} | | |")
     for row in mo["fem"]:
         lines.append(
             f"| 2. first {mo['fem_modes']} frequencies | exact: "
