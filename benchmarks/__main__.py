@@ -179,11 +179,19 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     ck = [with_kernels_c] if kernels else []
     c_diff = float(np.max(np.abs(with_kernels_c() / exact.hub_angle(s_c) - 1))) if kernels else None
     t_cbig, *t_ckern = timeit_side(lambda: exact.hub_angle(s_c), *ck, repeat=repeat)
+    mp_cerr = None
+    if ref is not None:  # the same sampled points, off the axis
+        gc = exact.hub_angle(s_c[pick])
+        mp_cerr = max(
+            abs(complex(gc[i]) / ref.reference(system, complex(s_c[k]))["theta"] - 1)
+            for i, k in enumerate(pick)
+        )
     return {
         "scipy_signal_points_per_s": n / t_sig,
         "floor_ns_per_point": 1e9 * t_floor / big.size,
         "mp_max_rel_error": mp_err,
         "mp_points": n_mp,
+        "complex_mp_max_rel_error": mp_cerr,
         "series_ns_per_point": 1e9 * t_series / half,
         "rest_ns_per_point": 1e9 * t_rest / half,
         "complex_ns_per_point": 1e9 * t_cbig / big.size,
@@ -612,6 +620,11 @@ SMOKE = {
 }
 
 
+def _num(v: float | None) -> float:
+    """A measured figure, NaN where it was not measured (no mpmath)."""
+    return float("nan") if v is None else v
+
+
 def markdown(res: dict[str, Any]) -> str:
     m = res["machine"]
     f = res["frf"]
@@ -634,7 +647,7 @@ def markdown(res: dict[str, Any]) -> str:
         f"a point (floor: numpy's exp, cos, sin on the same λ, "
         f"{f['floor_ns_per_point']:.0f} ns; largest relative error at "
         f"{f['mp_points']} sampled points against mpmath: "
-        f"{f['mp_max_rel_error'] if f['mp_max_rel_error'] is not None else float('nan'):.1e}) | | "
+        f"{_num(f['mp_max_rel_error']):.1e}) | | "
         f"{f['exact_ns_per_point_at_big'] / f['floor_ns_per_point']:.2g}× floor |",
         f"| 1. same, the two regimes apart ({f['big_points'] // 2} points each) | λ ≤ 1.5 (the "
         f"series, a ratio of two polynomials in μ): {f['series_ns_per_point']:.0f} ns a point | "
@@ -655,7 +668,9 @@ def markdown(res: dict[str, Any]) -> str:
             else []
         ),
         f"| 1. θ/u at complex s, {f['big_points']} points | {f['complex_ns_per_point']:.0f} ns "
-        f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns) | | "
+        f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns; largest "
+        f"relative error at the same {f['mp_points']} points, 0.6 rad off the axis, against "
+        f"mpmath: {_num(f['complex_mp_max_rel_error']):.1e}) | | "
         f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
         *(
             [
