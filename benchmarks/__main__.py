@@ -308,6 +308,11 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         out[f"{n}_eigh"] = timeit(
             lambda K=K, M=M: scipy.linalg.eigh(K, M, eigvals_only=True), repeat
         )
+        k = min(6, n)
+        ref = ExactModel(system).natural_frequencies(k)
+        out.setdefault("errors", {})[str(n)] = float(
+            np.max(np.abs(am.natural_frequencies(k) / ref - 1))
+        )
     return out
 
 
@@ -709,12 +714,14 @@ def markdown(res: dict[str, Any]) -> str:
             f"{row['seconds'] / mo['exact_seconds_fem_modes']:.3g}× |"
         )
     for n, t in res["assumed_modes"].items():
-        if n.endswith("_eigh"):
+        if n.endswith("_eigh") or n == "errors":
             continue
         fl = res["assumed_modes"][f"{n}_eigh"]
         lines.append(
             f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms (floor: "
-            f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms) | | {t / fl:.3g}× floor |"
+            f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms; its first frequencies'"
+            f" largest error against exact: {res['assumed_modes']['errors'][n]:.1e}) | |"
+            f" {t / fl:.3g}× floor |"
         )
     bt = res["blas_threads"]
     if bt.get("available"):
