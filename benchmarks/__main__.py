@@ -399,8 +399,9 @@ def bench_paper(repeat: int) -> dict[str, float]:
         with tempfile.TemporaryDirectory() as d:
             draw_all(sections(res, Path(d))[1], 1)
 
-    default, serial = timeit_pair(lambda: run(None), lambda: run(1), repeat)
-    drawing = timeit(figures_alone, repeat)
+    default, serial, drawing = timeit_side(
+        lambda: run(None), lambda: run(1), figures_alone, repeat=repeat
+    )
     return {
         "default": default,
         "serial": serial,
@@ -426,7 +427,7 @@ def bench_deflection(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         lambda: (np.exp(-lx), np.exp(lx - lam), np.cos(lx), np.sin(lx)),
         repeat=repeat,
     )
-    # linear in the number of points: the same x, 10× and 100× fewer and more frequencies
+    # linear in the number of points: the same x with 100× fewer and 10× more frequencies
     scaling = []
     for nw in sizes["defl_scaling_w"]:
         ws = np.geomspace(0.1, 1000.0, nw)
@@ -727,10 +728,11 @@ def markdown(res: dict[str, Any]) -> str:
     if bt.get("available"):
         lines.append(
             f"| 3b. assumed modes N=20 + FE E=100 frequencies, one other core busy |"
-            f" one BLAS thread (`flexhub.lti.blas`): {1e3 * bt['busy_one']:.1f} ms (idle machine:"
+            f" one BLAS thread (`flexhub.lti.blas`): {1e3 * bt['busy_one']:.1f} ms"
+            " (without the busy process:"
             f" {1e3 * bt['idle_one']:.1f} ms) | default"
             f" {'/'.join(map(str, bt['default_threads']))} threads:"
-            f" {1e3 * bt['busy_default']:.1f} ms (idle: {1e3 * bt['idle_default']:.1f} ms) |"
+            f" {1e3 * bt['busy_default']:.1f} ms (without: {1e3 * bt['idle_default']:.1f} ms) |"
             f" {bt['busy_default'] / bt['busy_one']:.3g}× |"
         )
     pp = res["paper_seconds"]
