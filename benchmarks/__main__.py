@@ -133,15 +133,7 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         import numba  # noqa: F401
 
         kernels: list[Callable[[], Any]] = [with_kernels]
-        rel_k = np.abs(with_kernels() / exact.hub_angle(s_big) - 1)
-        k_max = int(np.argmax(rel_k))
-        w_near = exact.natural_frequencies(3)
-        compiled_diff = {
-            "max": float(rel_k[k_max]),
-            "q999": float(np.quantile(rel_k, 0.999)),
-            "omega_at_max": float(big[k_max]),
-            "nearest_pole": float(w_near[np.argmin(np.abs(w_near - big[k_max]))]),
-        }
+        compiled_diff = {"differing": int(np.sum(with_kernels() != exact.hub_angle(s_big)))}
     except ImportError:
         kernels, compiled_diff = [], {}
     # the two regimes apart, the same number of points each: λ ≤ 1.5 (the series branch)
@@ -206,7 +198,7 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "exact_ns_per_point_at_big": 1e9 * t_big / sizes["frf_big"],
         "big_points": sizes["frf_big"],
         "compiled_ns_per_point": 1e9 * t_kern[0] / big.size if t_kern else None,
-        "compiled_rel_diff": compiled_diff,
+        "compiled_differing": compiled_diff.get("differing"),
         "complex_compiled_ns_per_point": 1e9 * t_ckern[0] / big.size if t_ckern else None,
         "complex_compiled_max_rel_diff": c_diff,
     }
@@ -662,12 +654,8 @@ def markdown(res: dict[str, Any]) -> str:
         *(
             [
                 f"| 1. same, compiled kernels (`flexhub[fast]`, `FLEXHUB_COMPILED=1`) | "
-                f"{f['compiled_ns_per_point']:.0f} ns a point (the numpy path's values: "
-                "bit for bit above λ = 1.5, below within a ten-term sum's rounding; relative "
-                f"difference 99.9 % under {f['compiled_rel_diff']['q999']:.1e}, at most "
-                f"{f['compiled_rel_diff']['max']:.1e} at ω = "
-                f"{f['compiled_rel_diff']['omega_at_max']:.4g}, beside the pole at "
-                f"{f['compiled_rel_diff']['nearest_pole']:.4g} rad/s) | | "
+                f"{f['compiled_ns_per_point']:.0f} ns a point (the numpy path's values bit for "
+                f"bit: {f['compiled_differing']} of {f['big_points']} differ) | | "
                 f"{f['compiled_ns_per_point'] / f['floor_ns_per_point']:.2g}× floor |"
             ]
             if f.get("compiled_ns_per_point")

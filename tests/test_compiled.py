@@ -1,8 +1,8 @@
 """The optional compiled kernels (numba, ``flexhub[fast]``) against the numpy paths and mpmath.
 
-Above λ = 1.5 a kernel is the numpy path's arithmetic on numpy's transcendental values: the
-results must be equal bit for bit. On the series range it sums the same two polynomials by
-Horner's rule: the difference must stay within the rounding bound of a ten-term sum.
+On s = jω the kernel is the numpy path's arithmetic on numpy's transcendental values above
+λ = 1.5, and the numpy path's own code below: θ/u must be equal bit for bit. At complex s the
+kernels must stay within the rounding bound of the numpy path's expressions.
 """
 
 import sys
@@ -14,7 +14,7 @@ from hypothesis import given, settings
 import strategies
 from flexhub import ExactModel, HubBeam
 from flexhub.exact import compiled
-from flexhub.exact.functions import SMALL_LAMBDA, tip_series
+from flexhub.exact.functions import SMALL_LAMBDA
 from reference import reference
 
 pytest.importorskip("numba")
@@ -44,30 +44,14 @@ def _omegas(system: HubBeam, n: int = 20001) -> np.ndarray:
     return np.concatenate([w, -w[::7], [1e-150 * w0, SMALL_LAMBDA**2 * w0]])
 
 
-def _series_bound(system: HubBeam, w: np.ndarray) -> np.ndarray:
-    """|Δ(θ/u)| a ten-term sum's rounding allows: γ·(Σ|c_k μ^k| in det and in Den′)."""
-    mu = (np.abs(w) / system.frequency_scale) ** 2
-    c = tip_series(system.dimensionless)
-    pw = mu[None, :] ** np.arange(c.shape[1])[:, None]
-    (sdet, sden), (det, den) = np.abs(c) @ pw, c @ pw
-    scale = system.length / (system.youngs_modulus * system.area_moment)
-    mden = np.abs(mu * den)
-    return 4 * c.shape[1] * U * scale * (sdet / mden + np.abs(det) * sden / (mden * np.abs(den)))
-
-
 def _check(system: HubBeam, both) -> None:
     ex = ExactModel(system)
     w = _omegas(system)
     ref, got = both(lambda: ex.hub_angle(1j * w))
     lam = np.sqrt(np.abs(w) / system.frequency_scale)
-    big = lam > SMALL_LAMBDA
     assert got.dtype == np.complex128 and not got.imag.any()
-    np.testing.assert_array_equal(got[big], ref[big])  # bit for bit
-    small = ~big & (lam > 1e-90)
-    diff = np.abs(got[small] - ref[small])
-    assert np.all(diff <= _series_bound(system, w[small])), diff.max()
-    tiny = lam <= 1e-90  # the rigid double pole, by the same expression
-    np.testing.assert_array_equal(got[tiny], ref[tiny])
+    assert (lam <= SMALL_LAMBDA).any() and (lam > SMALL_LAMBDA).any()  # both branches
+    np.testing.assert_array_equal(got, ref)  # bit for bit, on both branches
 
 
 def test_theta_u_on_jw_is_the_numpy_path(both):

@@ -241,16 +241,16 @@ class ExactModel(Model):
             with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
                 lam = np.sqrt(w / self._wref)
             if lam.max() <= 1e30 and w.min() > 0:
-                if compiled.wanted():  # both branches in one compiled pass
-                    c = tip_series(self._dims)
-                    J = self._one.total_inertia
-                    return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
-                if lam.min() > SMALL_LAMBDA:
+                fast = compiled.wanted()  # the product forms in one compiled pass
+                if lam.min() > SMALL_LAMBDA and not fast:
                     return self._hub_angle_axis(lam).astype(np.complex128)
                 small = lam <= SMALL_LAMBDA
                 r = np.empty(lam.shape)
-                r[small] = self._hub_angle_axis_series(w[small])
-                if not small.all():
+                if small.any():
+                    r[small] = self._hub_angle_axis_series(w[small])
+                if fast:
+                    compiled.hub_angle_jw(lam, self._dims, scale, r)
+                elif not small.all():
                     r[~small] = self._hub_angle_axis(lam[~small])
                 return r.astype(np.complex128)
         z, huge = self._z_huge(sa)
