@@ -7,8 +7,9 @@ transcendental values (e^{−λ}, cos λ, sin λ). Above λ = 1.5 it performs th
 operations in the same order as the numpy path (the scalar formulas are the numpy path's own
 functions, compiled; no fastmath, so nothing is reassociated or fused into an FMA), so its
 values are the numpy path's **bit for bit**: a test holds them equal with
-``array_equal``. The series range (λ ≤ 1.5) is the numpy path's own code, so θ/u on s = jω
-is the numpy path's bit for bit everywhere. At complex s two more kernels form the
+``array_equal``. On the series range (λ ≤ 1.5) it sums the same two polynomials by Horner's
+rule in the numpy path's order (:func:`~flexhub.exact.functions.horner_pair`), so there too,
+and θ/u on s = jω is the numpy path's bit for bit everywhere. At complex s two more kernels form the
 canonical λ and then do the arithmetic of the characteristic functions and their ratio on
 numpy's e^{−λ} and e^{iλ}, within the expressions' rounding bound (numpy's complex multiply
 may fuse a multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
@@ -75,6 +76,7 @@ _DF: Any = None
 
 
 def _hub_jw(
+    w: Any,
     lam: Any,
     e: Any,
     c: Any,
@@ -84,11 +86,15 @@ def _hub_jw(
     j: Any,
     h: Any,
     scale: Any,
+    wref: Any,
+    cdet: Any,
+    cden: Any,
+    inertia: Any,
     small: Any,
     out: Any,
 ) -> None:
     k = 0  # the next point above `small`: e, c, s hold only those, in order
-    for i in range(lam.size):
+    for i in range(w.size):
         lm = lam[i]
         if lm > small:
             # _real_terms at one point: 2e^{−λ} and the products, scaled by 2e^{−λ}
@@ -106,6 +112,18 @@ def _hub_jw(
             num = _DC(lm, t, r, m, j, h) * scale
             den = _DF(lm, t, r, m, j, h)
             out[i] = num / den if den != 0 else math.inf
+            continue
+        z = w[i] / wref
+        mu = z * z
+        if mu < 1e-200:  # the rigid double pole alone, as the numpy path
+            out[i] = (-1.0 / inertia) / w[i] / w[i]
+            continue
+        det = cdet[-1]
+        dp = cden[-1]
+        for q in range(cdet.size - 2, -1, -1):  # Horner, as functions.horner_pair
+            det = det * mu + cdet[q]
+            dp = dp * mu + cden[q]
+        out[i] = (scale * det) / (mu * dp) if dp != 0 else -math.inf
 
 
 def _canonical(z: Any, flip: Any, lam: Any) -> None:
@@ -169,23 +187,32 @@ def _kernel(name: str) -> Any:
 
 
 def hub_angle_jw(
+    w: NDArray[np.float64],
     lam: NDArray[np.float64],
     dims: tuple[float, float, float, float],
     scale: float,
-    out: NDArray[np.float64],
-) -> None:
-    """θ̄/ū on s = jω above λ = 1.5, into ``out`` where λ = √(ω/ω_ref) = ``lam`` > 1.5.
+    wref: float,
+    coef: NDArray[np.float64],
+    inertia: float,
+) -> NDArray[np.complex128]:
+    """θ̄/ū on s = jω, ω = ``w`` > 0 and λ = √(ω/ω_ref) = ``lam``, both branches in one pass.
 
-    The product forms of ``ExactModel._hub_angle_axis`` on numpy's e^{−λ}, cos λ and sin λ,
-    **bit for bit**, in one pass. The other points of ``out`` are left as they are: the
-    series range is the numpy path's own (``ExactModel._hub_angle_axis_series``).
-    ``scale`` is L/EI.
+    Above λ = 1.5: the product forms of ``ExactModel._hub_angle_axis`` on numpy's e^{−λ},
+    cos λ and sin λ; at and below, the polynomials ``coef``
+    (:func:`~flexhub.exact.functions.tip_series`, det and Den′ in μ) by Horner's rule as
+    :func:`~flexhub.exact.functions.horner_pair` sums them: both **bit for bit** the numpy
+    path's. ``scale`` is L/EI, ``inertia`` J (the rigid double pole −1/(Jω²) below
+    μ = 1e-200).
     """
+    w = np.ascontiguousarray(w, dtype=float).reshape(-1)
     lam = np.ascontiguousarray(lam, dtype=float).reshape(-1)
     big = lam[lam > SMALL_LAMBDA]
     e = np.exp(np.negative(big))
     c, s = np.cos(big), np.sin(big)
-    _kernel("hub_jw")(lam, e, c, s, *dims, scale, SMALL_LAMBDA, out)
+    out = np.empty(w.shape, dtype=complex)
+    cdet, cden = (np.ascontiguousarray(v) for v in coef)
+    _kernel("hub_jw")(w, lam, e, c, s, *dims, scale, wref, cdet, cden, inertia, SMALL_LAMBDA, out)
+    return out
 
 
 def hub_angle_products(

@@ -264,6 +264,23 @@ def powers(mu: NDArray[Any], n: int) -> NDArray[Any]:
     return pw
 
 
+def horner_pair(c: NDArray[np.float64], t: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
+    """Both rows of ``c`` (coefficients of t⁰, t¹, …) at real ``t`` by Horner's rule.
+
+    In place, one multiply and one add a term (as fast as the powers and a matrix product
+    here), and in an order a compiled loop repeats bit for bit (no FMA can form across two
+    numpy calls).
+    """
+    a = np.full(t.shape, c[0, -1])
+    b = np.full(t.shape, c[1, -1])
+    for q in range(c.shape[1] - 2, -1, -1):
+        a *= t
+        a += c[0, q]
+        b *= t
+        b += c[1, q]
+    return a, b
+
+
 def real_matmul(c: NDArray[np.float64], pw: NDArray[Any]) -> NDArray[Any]:
     """``c @ pw`` for real c, on the real and imaginary parts of a complex pw alike (so that
     conjugate columns give conjugate results bit for bit)."""

@@ -80,6 +80,7 @@ from .functions import (
     canonical_lambda_of,
     characteristic_complex,
     characteristic_scaled,
+    horner_pair,
     hub_ratio_real,
     krylov,
     krylov_with_h,
@@ -186,13 +187,12 @@ class ExactModel(Model):
 
         The series route of :meth:`_hub_angle_flat` (``det/(μ Den′)``) without the complex
         numbers it does not need there, with det and Den′ as polynomials in μ
-        (:func:`tip_series`, formed once per system); below μ = 1e-200 the rigid double pole
-        −1/(J ω²).
+        (:func:`tip_series`, formed once per system) summed by Horner's rule; below
+        μ = 1e-200 the rigid double pole −1/(J ω²).
         """
         z = w / self._wref
         mu = z * z
-        c = tip_series(self._dims)
-        det, den = c @ powers(mu, c.shape[1])
+        det, den = horner_pair(tip_series(self._dims), mu)  # as the compiled kernel does
         out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             np.divide((self._L / self._EI) * det, mu * den, out=out, where=den != 0)
@@ -241,16 +241,16 @@ class ExactModel(Model):
             with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
                 lam = np.sqrt(w / self._wref)
             if lam.max() <= 1e30 and w.min() > 0:
-                fast = compiled.wanted()  # the product forms in one compiled pass
-                if lam.min() > SMALL_LAMBDA and not fast:
+                if compiled.wanted():  # both branches in one compiled pass
+                    c = tip_series(self._dims)
+                    J = self._one.total_inertia
+                    return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
+                if lam.min() > SMALL_LAMBDA:
                     return self._hub_angle_axis(lam).astype(np.complex128)
                 small = lam <= SMALL_LAMBDA
                 r = np.empty(lam.shape)
-                if small.any():
-                    r[small] = self._hub_angle_axis_series(w[small])
-                if fast:
-                    compiled.hub_angle_jw(lam, self._dims, scale, r)
-                elif not small.all():
+                r[small] = self._hub_angle_axis_series(w[small])
+                if not small.all():
                     r[~small] = self._hub_angle_axis(lam[~small])
                 return r.astype(np.complex128)
         z, huge = self._z_huge(sa)
