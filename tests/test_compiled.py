@@ -1,8 +1,8 @@
 """The optional compiled kernels (numba, ``flexhub[fast]``) against the numpy paths and mpmath.
 
 On s = jω the kernel is the numpy path's arithmetic on numpy's transcendental values above
-λ = 1.5, and the numpy path's own code below: θ/u must be equal bit for bit. At complex s the
-kernels must stay within the rounding bound of the numpy path's expressions.
+λ = 1.5, and its Horner sums in the same order below: θ/u must be equal bit for bit. At
+complex s the kernels must stay within the rounding bound of the numpy path's expressions.
 """
 
 import sys

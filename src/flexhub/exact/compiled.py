@@ -8,9 +8,9 @@ operations in the same order as the numpy path (the scalar formulas are the nump
 functions, compiled; no fastmath, so nothing is reassociated or fused into an FMA), so its
 values are the numpy path's **bit for bit**: a test holds them equal with
 ``array_equal``. On the series range (λ ≤ 1.5) it sums the same two polynomials by Horner's
-rule in the numpy path's order (:func:`~flexhub.exact.functions.horner_pair`), so there too,
-and θ/u on s = jω is the numpy path's bit for bit everywhere. At complex s two more kernels form the
-canonical λ and then do the arithmetic of the characteristic functions and their ratio on
+rule in the numpy path's order (:func:`~flexhub.exact.functions.horner_pair`), so there too:
+θ/u on s = jω is the numpy path's bit for bit everywhere. At complex s two more kernels form
+the canonical λ and then do the arithmetic of the characteristic functions and their ratio on
 numpy's e^{−λ} and e^{iλ}, within the expressions' rounding bound (numpy's complex multiply
 may fuse a multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
 
