@@ -147,7 +147,8 @@ def test_imports_point_down_and_sit_at_the_top(mod, path):
             key = (mod, target)
             assert key in CYCLE_BREAKERS or key in CLI_DEFERRED, (
                 f"{mod}:{line} imports flexhub.{target} inside a function: move it to the top "
-                "(or, for a real cycle, list it in CYCLE_BREAKERS with the reason)"
+                "(or, for a real cycle, list it in CYCLE_BREAKERS with the reason; for a CLI"
+                " command's own import, in CLI_DEFERRED)"
             )
             continue
         same_package = layer == _layer(mod)

@@ -104,11 +104,6 @@ def paper_models(system: HubBeam | None = None) -> Models:
 Responses = dict[str, dict[str, list[FrequencyResponse]]]
 
 
-def frequency_responses(m: Models) -> Responses:
-    """Figs. 4–6: tip and hub responses of the three models, by band and output."""
-    return _responses(m.exact, m.assumed, m.fem, m.w_exact)
-
-
 def compute(
     system: HubBeam | None = None,
     progress: Progress | None = None,
@@ -135,7 +130,7 @@ def compute(
     checks, seed_z3, fundamental = _gss_checks(gss, jw)
     if responses is None:
         say("Figs. 4-6: frequency responses (exact, assumed modes, finite elements)")
-        responses = _responses(exact, am, fem, w_ex)
+        responses = frequency_responses(m)
     say("Table 2: natural frequencies")
     table2 = _table2(w_ex, am, fem)
     clamped = exact.natural_frequencies(6, hub="clamped")
@@ -170,10 +165,10 @@ def _gss_checks(
     return checks, seed_z3, fundamental
 
 
-def _responses(
-    exact: ExactModel, am: AssumedModesModel, fem: FiniteElementModel, w_ex: NDArray[np.float64]
-) -> Responses:
-    """Figs. 4–6: tip and hub responses of the three models on bands refined at resonances."""
+def frequency_responses(m: Models) -> Responses:
+    """Figs. 4–6: tip and hub responses of the three models, by band and output, on bands
+    refined at resonances."""
+    exact, am, fem, w_ex = m.exact, m.assumed, m.fem, m.w_exact
     peaks = np.concatenate(
         [
             w_ex,
