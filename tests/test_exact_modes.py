@@ -285,19 +285,56 @@ def test_characteristic_slope_is_the_derivative(system, hub):
     from flexhub.exact.functions import SMALL_LAMBDA, characteristic_one, characteristic_one_slope
 
     dims = system.dimensionless
-    lam = np.array([0.2, 0.7, 1.2, 1.45, 1.56, 2.3, 7.9, 31.0, 140.0])
-    f, d = characteristic_one_slope(lam, dims, hub)
-    np.testing.assert_allclose(f, characteristic_one(lam, dims, hub), rtol=1e-13, atol=0)
-    h = 1e-3 * np.minimum(1.0, np.abs(lam - SMALL_LAMBDA))
+    # five points of the series branch (its array path) and, in the second set, two (the
+    # Python floats a Newton step with a few low roots takes)
+    every = np.array([0.2, 0.7, 0.95, 1.2, 1.45, 1.56, 2.3, 7.9, 31.0, 140.0])
+    for lam in (every, every[[1, 4, 6, 9]]):
+        f, d = characteristic_one_slope(lam, dims, hub)
+        ref = characteristic_one(lam, dims, hub)
+        # on the series branch the two may sum different series (the Taylor polynomial of
+        # tip_series, the Krylov 2x2 algebra): rounding of the size of the function there
+        series = lam <= SMALL_LAMBDA
+        size = np.where(series, np.abs(ref[series]).max(), 0.0)
+        assert np.all(np.abs(f - ref) <= 1e-13 * (np.abs(ref) + size)), (f - ref) / ref
+        h = 1e-3 * np.minimum(1.0, np.abs(lam - SMALL_LAMBDA))
 
-    def cd(step):
-        return (
-            characteristic_one(lam + step, dims, hub) - characteristic_one(lam - step, dims, hub)
-        ) / (2 * step)
+        def cd(step, lam=lam):
+            return (
+                characteristic_one(lam + step, dims, hub)
+                - characteristic_one(lam - step, dims, hub)
+            ) / (2 * step)
 
-    fd = (4 * cd(h / 2) - cd(h)) / 3
-    scale = np.abs(fd) + np.abs(f) / lam  # where f' happens to be near 0
-    assert np.all(np.abs(d - fd) <= 1e-6 * scale), np.abs(d - fd) / scale
+        fd = (4 * cd(h / 2) - cd(h)) / 3
+        scale = np.abs(fd) + np.abs(f) / lam  # where f' happens to be near 0
+        assert np.all(np.abs(d - fd) <= 1e-6 * scale), np.abs(d - fd) / scale
+
+
+def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):
+    # A clamped-free beam (clamped hub, no tip body): its roots, of 1 + cos λ cosh λ, lie
+    # within 2e^{-λ} of (k - 1/2)π, so at high λ on the grid points of the search to the
+    # last bit. Regula falsi then lands on a bracket's end; the search must step one ulp
+    # inside, not halve the cell fifty times.
+    from flexhub.exact import modes
+
+    system = HubBeam.paper().replace(tip_mass=0.0, tip_inertia=0.0)
+    dims = system.dimensionless
+    sizes = []
+    slope = modes._char_slope
+    monkeypatch.setattr(
+        modes, "_char_slope", lambda d, lam, h: sizes.append(lam.size) or slope(d, lam, h)
+    )
+    n = 3000
+    lam = modes.natural_lambdas(dims, n, "clamped")
+    assert sum(sizes) <= 1.2 * n, sum(sizes) / n  # 12 a root when it halved
+    idx = np.array([1, 10, 100, 1000, 3000])
+    with mp.workdps(50):
+        ref = [
+            mp.findroot(lambda t: mp.cos(t) + 1 / mp.cosh(t), (k - mp.mpf(0.5)) * mp.pi)
+            for k in idx
+        ]
+    got = lam[idx - 1]
+    ulps = [abs(mp.mpf(float(g)) - r) / float(np.spacing(g)) for g, r in zip(got, ref, strict=True)]
+    assert max(ulps) <= 0.5, ulps  # the nearest double to each root
 
 
 def test_newton_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):

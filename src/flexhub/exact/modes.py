@@ -60,8 +60,30 @@ def count_below(dims: Dims, lam: FArray, hub: Hub) -> NDArray[np.int64]:
     return np.where(lam > 0, jc, 0)
 
 
+#: Points a characteristic function is evaluated on at once: its ~30 temporaries of this
+#: many doubles stay in cache (on 2e5 points at once it costs 3.5x what it does on 1e5).
+_CHUNK = 8192
+
+
 def _char(dims: Dims, lam: FArray, hub: Hub) -> FArray:
-    return characteristic_one(lam, dims, hub)
+    """:func:`characteristic_one` in cache-sized chunks of ``lam`` (one system)."""
+    if lam.size <= _CHUNK:
+        return characteristic_one(lam, dims, hub)
+    return np.concatenate(
+        [characteristic_one(lam[i : i + _CHUNK], dims, hub) for i in range(0, lam.size, _CHUNK)]
+    )
+
+
+def _char_slope(dims: Dims, lam: FArray, hub: Hub) -> tuple[FArray, FArray]:
+    """:func:`characteristic_one_slope` in cache-sized chunks of ``lam``."""
+    if lam.size <= _CHUNK:
+        return characteristic_one_slope(lam, dims, hub)
+    f, d = np.empty(lam.shape), np.empty(lam.shape)
+    for i in range(0, lam.size, _CHUNK):
+        f[i : i + _CHUNK], d[i : i + _CHUNK] = characteristic_one_slope(
+            lam[i : i + _CHUNK], dims, hub
+        )
+    return f, d
 
 
 #: Width of the cells whose ends are compared (roots are about π apart at high λ).
@@ -97,7 +119,7 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
         return _isolated_by_counting(dims, n, hub, grid)
     i = cells[:n]
     return newton_brackets(
-        lambda lam: characteristic_one_slope(lam, dims, hub),
+        lambda lam: _char_slope(dims, lam, hub),
         grid[i],
         grid[i + 1],
         values=(g[i], g[i + 1]),

@@ -410,26 +410,53 @@ def newton_brackets(
     out = np.empty(lo.shape)
     act = np.arange(lo.size)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        x = (lo * fup - up * flo) / (fup - flo)
-        x = np.where((x > lo) & (x < up), x, 0.5 * (lo + up))
+        x = _inside((lo * fup - up * flo) / (fup - flo), lo, up)
+        # Each step takes the finished roots out first, then moves the brackets of the rest
+        # in place: at 1e5 roots the bookkeeping otherwise cost as much as evaluating f, f′.
         for _ in range(max_steps):
             fx, dx = fd(x)
-            right = (fx > 0) == (flo > 0)  # the root is in (x, up]
-            lo, flo = np.where(right, x, lo), np.where(right, fx, flo)
-            up, fup = np.where(right, up, x), np.where(right, fup, fx)
             step = fx / dx
             xn = x - step
-            done = (np.abs(step) <= 4.0 * np.spacing(x)) | (fx == 0)
-            if np.count_nonzero(done):
-                out[act[done]] = np.where(fx[done] == 0, x[done], xn[done])
-                keep = ~done
-                if not np.count_nonzero(keep):
-                    return out
-                act, lo, up, flo, fup = act[keep], lo[keep], up[keep], flo[keep], fup[keep]
-                x, xn = x[keep], xn[keep]
-            x = np.where((xn > lo) & (xn < up), xn, 0.5 * (lo + up))
+            done = np.abs(step) <= 4.0 * np.spacing(x)
+            done |= fx == 0
+            nd = np.count_nonzero(done)
+            if nd == x.size:
+                out[act] = np.where(fx == 0, x, xn)
+                return out
+            if nd:
+                d = np.flatnonzero(done)
+                out[act[d]] = np.where(fx[d] == 0, x[d], xn[d])
+                k = np.flatnonzero(~done)
+                act, x, xn, fx = act[k], x[k], xn[k], fx[k]
+                lo, up, flo, fup = lo[k], up[k], flo[k], fup[k]
+            right = (fx > 0) == (flo > 0)  # the root is in (x, up]
+            np.copyto(lo, x, where=right)
+            np.copyto(flo, fx, where=right)
+            np.logical_not(right, out=right)
+            np.copyto(up, x, where=right)
+            np.copyto(fup, fx, where=right)
+            x = _inside(xn, lo, up)
     out[act] = refine_brackets(lambda z: fd(z)[0], lo, up, values=(flo, fup))
     return out
+
+
+def _inside(x: FArray, lo: FArray, up: FArray) -> FArray:
+    """The next point of :func:`newton_brackets` in each bracket, from the proposed ``x``.
+
+    ``x`` where it is strictly inside ``(lo, up)``. Where it is on or past an end by at most
+    four ulps, one ulp inside that end: the root is then at the end to rounding (a
+    clamped–free beam's roots lie within e^{−λ} of a grid of π/2, so at high λ the grid
+    points are its roots to the last bit), and a step from there finishes it, where halving
+    a cell of π/2 would take fifty. Elsewhere (or not finite) the midpoint.
+    """
+    ok = (x > lo) & (x < up)
+    if ok.all():
+        return x
+    near_up = (x >= up) & (x - up <= 4.0 * np.spacing(up))
+    near_lo = (x <= lo) & (lo - x <= 4.0 * np.spacing(lo))
+    nudged = np.where(near_up, np.nextafter(up, lo), np.nextafter(lo, up))
+    nudged_ok = (near_up | near_lo) & (nudged > lo) & (nudged < up)
+    return np.where(ok, x, np.where(nudged_ok, nudged, 0.5 * (lo + up)))
 
 
 def unique(roots: CArray) -> CArray:
