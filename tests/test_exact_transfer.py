@@ -113,6 +113,14 @@ def test_fields_on_the_axis_match_mpmath(case, key):
     scale = np.abs(want).max(axis=1, keepdims=True)
     got = func(s[:, None], np.array(xs)[None, :])
     np.testing.assert_array_less(np.abs(got - want) / scale, 1e-10)
+    # sorted by |s| and repeated past two chunks of points: each regime is then one run of
+    # frequencies (taken as one slice of the points), both orders
+    order = np.argsort(np.abs(s))
+    k = 2 * 8192 // (s.size * len(xs)) + 1
+    for o in (order, order[::-1]):
+        got = func(np.repeat(s[o], k)[:, None], np.array(xs)[None, :])
+        err = np.abs(got - np.repeat(want[o], k, axis=0)) / np.repeat(scale[o], k, axis=0)
+        np.testing.assert_array_less(err, 1e-10)
     for k, x in enumerate(xs):
         np.testing.assert_array_less(np.abs(func(s, x) - want[:, k]) / scale[:, 0], 1e-10)
 

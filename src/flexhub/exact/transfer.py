@@ -384,21 +384,34 @@ class ExactModel(Model):
         inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
         block = _CHUNK
-        if inv.size <= block or sf.size < 2 or np.any(inv[1:] < inv[:-1]):
-            return self._fields_flat(sf, inv, xb, order).reshape(shape)
+        ordered = sf.size >= 2 and not np.any(inv[1:] < inv[:-1])
+        # on s = jω the regimes chunk the points themselves, after forming each frequency's
+        # coefficients once (blocks here would form them again, ~60 us a block, for each)
+        if inv.size <= block or not ordered or not sf.real.any():
+            return self._fields_flat(sf, inv, xb, order, ordered).reshape(shape)
         out = np.empty(inv.shape, dtype=complex)
         for a in range(0, inv.size, block):
             i = inv[a : a + block]
             lo = i[0]
             out[a : a + block] = self._fields_flat(
-                sf[lo : i[-1] + 1], i - lo, xb[a : a + block], order
+                sf[lo : i[-1] + 1], i - lo, xb[a : a + block], order, True
             )
         return out.reshape(shape)
 
     def _fields_flat(
-        self, sf: Array, inv: NDArray[np.intp], xb: NDArray[np.float64], order: int
+        self,
+        sf: Array,
+        inv: NDArray[np.intp],
+        xb: NDArray[np.float64],
+        order: int,
+        ordered: bool = False,
     ) -> Array:
-        """:meth:`_fields` on flat points: frequency ``sf[inv[k]]`` at position ``xb[k]``."""
+        """:meth:`_fields` on flat points: frequency ``sf[inv[k]]`` at position ``xb[k]``.
+
+        ``ordered``: ``inv`` never decreases (the points come frequency by frequency). A
+        regime that holds one run of frequencies (a sorted grid's low or high end) then holds
+        one slice of the points, taken without gathering or scattering them.
+        """
         axis = not sf.real.any()
         mu: NDArray[Any]
         if axis:  # μ = (ω/ω_ref)², real
@@ -428,6 +441,12 @@ class ExactModel(Model):
                 out = val.real if axis else val
                 break
             idx = np.flatnonzero(mask)
+            if ordered and idx[-1] - idx[0] + 1 == idx.size:
+                f0, f1 = int(idx[0]), int(idx[-1]) + 1
+                a, b = np.searchsorted(inv, (f0, f1))
+                val = fn(sf[f0:f1], mu[f0:f1], inv[a:b] - f0, xb[a:b], order)
+                out[a:b] = val.real if axis else val
+                continue
             sel = mask[inv]
             # position of each selected point's frequency within idx
             where = np.full(sf.size, -1)
@@ -499,6 +518,7 @@ class ExactModel(Model):
                 k = [-lam * k[0], lam * k[1], lam * k[3], -lam * k[2]]
         # exactly on a pole: infinity, not inf − inf
         bad = ~np.isfinite(theta)
+        any_bad = bool(bad.any())
         rhat = self._dims[0]
 
         def block(p: NDArray[np.intp], x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -512,7 +532,7 @@ class ExactModel(Model):
                     f -= (rhat + 1.0) * theta[p]
                 elif order == 1:
                     f -= theta[p]
-                return np.where(bad[p], np.inf, f)
+                return np.where(bad[p], np.inf, f) if any_bad else f
             lp = lam[p]
             lx = lp * x
             f = np.exp(-lx)
@@ -531,7 +551,7 @@ class ExactModel(Model):
                 f -= (rhat + x) * theta[p]
             elif order == 1:
                 f -= theta[p]
-            return np.where(bad[p], np.inf, f)
+            return np.where(bad[p], np.inf, f) if any_bad else f
 
         with np.errstate(invalid="ignore", over="ignore"):
             return _chunked(block, pos, xs)
