@@ -434,8 +434,10 @@ class DiscreteModel(Model):
         n = perm.size
 
         def band(c: Any) -> NDArray[np.float64]:
-            # LAPACK's zgbtrf layout: `lower` spare rows on top for the fill-in of pivoting
-            ab = np.zeros((2 * lower + upper + 1, n))
+            # LAPACK's zgbtrf layout: `lower` spare rows on top for the fill-in of pivoting;
+            # in Fortran order, so that gbtrf factorises it where it is (a C-ordered band
+            # is copied in and out: at E = 3000 that cost a third of the factorisation)
+            ab = np.zeros((2 * lower + upper + 1, n), order="F")
             ab[lower + upper + c.row - c.col, c.col] = c.data
             return ab
 
@@ -488,10 +490,8 @@ class DiscreteModel(Model):
             out, _ = gbtrs(lu[0], *b["l_u"], rhs, lu[1])
             return np.asarray(out)
 
-        y = band_solve(c)
-
-        def arrow(rhs: NDArray[Any]) -> NDArray[Any]:
-            z = band_solve(rhs[perm])
+        def arrow(rhs: NDArray[Any], z: NDArray[Any]) -> NDArray[Any]:
+            # z = A⁻¹ rhs[perm], the band's solution; the hub by its Schur complement
             theta = (rhs[hub] - c @ z) / (d - c @ y)
             x = np.zeros(rhs.size, dtype=z.dtype)
             x[perm] = z - y * theta
@@ -499,8 +499,12 @@ class DiscreteModel(Model):
             return x
 
         rhs = b["rhs"].astype(float if real else complex)
-        x = arrow(rhs)
-        x = x + arrow(rhs - (b["A"] @ x + sc * (b["Mfull"] @ x)))
+        # A⁻¹c and A⁻¹ rhs in one call: the factors are read once for both
+        yz = band_solve(np.column_stack([c, rhs[perm]]))
+        y = yz[:, 0]
+        x = arrow(rhs, yz[:, 1])
+        res = rhs - (b["A"] @ x + sc * (b["Mfull"] @ x))
+        x = x + arrow(res, band_solve(res[perm]))
         return np.asarray(x[hub:], dtype=complex)
 
     def _solve(self, s: ArrayLike, x: ArrayLike | None, kind: str) -> NDArray[np.complex128]:
