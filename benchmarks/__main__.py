@@ -465,8 +465,26 @@ def bench_fe_transfer(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     system = HubBeam.paper()
     fe = FiniteElementModel(system, sizes["fe_elements"])
     w = np.array([0.7, 51.7, 300.0, 2000.0])
+    import scipy.linalg as sla
+
     fe.hub_angle(1j * w[:1])  # the banded form is built once
-    t_band = timeit(lambda: fe.hub_angle(1j * w), max(1, repeat // 2)) / w.size
+    band = fe._banded
+    rhs = np.ones(band["perm"].size)
+
+    def floor() -> Any:
+        # what any banded route pays: LAPACK's LU of the same band at each ω and one solve
+        out = []
+        for wi in w:
+            ab = band["M"] * -(wi**2)
+            ab += band["A0"]
+            lu, piv, _ = sla.lapack.dgbtrf(ab, *band["l_u"], overwrite_ab=1)
+            out.append(sla.lapack.dgbtrs(lu, *band["l_u"], rhs, piv)[0])
+        return out
+
+    t_band, t_floor = (
+        t / w.size
+        for t in timeit_side(lambda: fe.hub_angle(1j * w), floor, repeat=max(1, repeat // 2))
+    )
     M = sp.csc_matrix(fe.mass_matrix, dtype=complex)
     G = sp.csc_matrix(fe.strain_matrix(), dtype=complex)
     m = G.shape[0]
@@ -484,6 +502,7 @@ def bench_fe_transfer(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     return {
         "elements": sizes["fe_elements"],
         "banded_seconds": t_band,
+        "band_floor_seconds": t_floor,
         "lu_seconds": t_lu,
         "max_error_vs_exact": err,
     }
@@ -761,7 +780,10 @@ def markdown(res: dict[str, Any]) -> str:
     ft = res["fe_transfer"]
     lines.append(
         f"| 5b. FE θ/u at E = {ft['elements']}, per frequency (banded arrow solve) | "
-        f"{1e3 * ft['banded_seconds']:.1f} ms (error vs exact {ft['max_error_vs_exact']:.1e}) | "
+        f"{1e3 * ft['banded_seconds']:.1f} ms (error vs exact {ft['max_error_vs_exact']:.1e}; "
+        f"floor: LAPACK's banded LU of the same band and one solve, "
+        f"{1e3 * ft['band_floor_seconds']:.1f} ms: "
+        f"{ft['banded_seconds'] / ft['band_floor_seconds']:.2f}×) | "
         f"scipy sparse LU of the same system: {1e3 * ft['lu_seconds']:.0f} ms | "
         f"{ft['lu_seconds'] / ft['banded_seconds']:.3g}× |"
     )
