@@ -556,15 +556,20 @@ def bench_time(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     t = np.linspace(0.0, 15.0, sizes["time_points"])
     outs = ("hub", "tip", "moment@0")
     big = exact.modal_model(sizes["time_modes"], static_correction=True)
-    t_big = timeit(lambda: big.forced_response(t, slew, outs), max(1, repeat // 2))
     phase = np.outer(big.omega, t)
     t_exp = timeit(lambda: np.exp(1j * phase), max(1, repeat // 2))
-    # the arithmetic floor: the outputs are Im(W e^{λt}) for 3 rows of weights, i.e. 3·N·T
-    # complex multiply-adds; one complex matrix product of that size, as BLAS does it
+    # the arithmetic floor: the outputs are Im(W e^{λt}) for 3 rows of weights, 3·N·T terms
+    # of which only the imaginary part is needed, Re W Im e + Im W Re e: 2·3·N·T real
+    # multiply-adds, as one real matrix product of that size (as BLAS does it), timed side
+    # by side with the slew
     n_modes = big.omega.size
-    w_rows = np.ones((3 * (t.size // 64 + 1), n_modes), dtype=complex)
-    e_block = np.exp(1j * np.outer(big.omega, t[:64]))
-    t_floor = timeit(lambda: w_rows @ e_block, max(1, repeat // 2))
+    w_rows = np.ones((3 * (t.size // 64 + 1), 2 * n_modes))
+    e_block = np.ones((2 * n_modes, 64))
+    t_big, t_floor = timeit_side(
+        lambda: big.forced_response(t, slew, outs),
+        lambda: w_rows @ e_block,
+        repeat=max(1, repeat // 2),
+    )
     # side by side with python-control on the same reduced model and grid
     small = exact.modal_model(sizes["time_modes_ctrl"])
     sys_c = small.state_space(outs).to_control()
@@ -803,8 +808,9 @@ def markdown(res: dict[str, Any]) -> str:
     tr = res["time"]
     lines.append(
         f"| 7. bang-bang slew, {tr['time_points']} t × 3 outputs, {tr['modes']} exact modes | "
-        f"{1e3 * tr['exact_seconds']:.0f} ms (floor, the 3·N·T complex multiply-adds as one "
-        f"matrix product: {1e3 * tr['floor_seconds']:.1f} ms; one complex exp per mode and "
+        f"{1e3 * tr['exact_seconds']:.0f} ms (floor, the imaginary parts of the 3·N·T terms "
+        f"W e^{{λt}}, 2 real multiply-adds each, as one real matrix product: "
+        f"{1e3 * tr['floor_seconds']:.1f} ms; one complex exp per mode and "
         f"time: {1e3 * tr['exp_grid_seconds']:.0f} ms) | | "
         f"{tr['exact_seconds'] / tr['floor_seconds']:.2g}× floor |"
     )

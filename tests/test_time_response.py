@@ -10,6 +10,7 @@ import itertools
 import math
 import warnings
 
+import mpmath as mp
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -297,6 +298,25 @@ def test_rotation_recurrence_matches_the_exponential():
     np.testing.assert_allclose(exp_grid(lam, sig), np.exp(np.outer(lam, sig)), atol=2e-12)
     uneven = np.sort(np.random.default_rng(0).uniform(0, 1, 100))  # not uniform: plain exp
     np.testing.assert_array_equal(exp_grid(lam, uneven), np.exp(np.outer(lam, uneven)))
+
+
+def test_progression_of_the_factorised_grid_matches_mpmath():
+    # e^{λ(start + j·step)} by an exponential every 64 columns and products between, against
+    # mpmath at the same double times (phases |λt| up to ~800 rad)
+    from flexhub.lti.time_response import _progression
+
+    lam = -0.01 * np.geomspace(1, 100, 7) + 1j * np.geomspace(1, 100, 7)
+    start, step, count = 0.37, 0.0375, 300  # 300 columns: five exponential heads
+    got = _progression(lam, start, step, count).T
+    assert got.shape == (7, 300)
+    with mp.workdps(30):
+        for i in range(lam.size):
+            for j in (0, 1, 63, 64, 65, 200, 299):
+                t = mp.mpf(float(start + step * j))
+                want = complex(mp.exp(mp.mpc(lam[i].real, lam[i].imag) * t))
+                # the documented bound: the phase's own rounding, |λt|·eps, plus 64·eps
+                bound = 2 * (abs(lam[i]) * float(t) + 64) * np.finfo(float).eps
+                assert abs(got[i, j] - want) <= bound * abs(want), (i, j)
 
 
 def _fe_reference_poly(fe, profile, t):

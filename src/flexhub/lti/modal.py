@@ -147,6 +147,9 @@ class ModalModel(Model):
         self.family = tuple(family)
         self._static = static
         self._name = name
+        # output rows by (kind, x, rate): each costs every mode's value at x and, with a
+        # static correction, the exact static field there (~1 ms a row at 1000 modes)
+        self._rows: dict[tuple[str, float | None, bool], tuple[NDArray[np.float64], float]] = {}
 
     @property
     def name(self) -> str:
@@ -279,6 +282,10 @@ class ModalModel(Model):
             correction's feed-through (0 for rates and without a correction).
         """
         out = Output.parse(output, self.system)
+        key = (out.kind, out.x, out.rate)
+        if key in self._rows:
+            row, d = self._rows[key]
+            return row.copy(), d
         if out.kind == "hub_angle":
             row = np.concatenate([[1.0 / np.sqrt(self.rigid_inertia)], self.theta])
         else:
@@ -288,6 +295,7 @@ class ModalModel(Model):
         if self._static is not None and not out.rate:
             x = None if out.x is None else np.array(out.x)
             d = float(np.real(self._static(out.kind, x)))
+        self._rows[key] = (row.copy(), d)
         return row, d
 
     def residues(self, output: str | Output = "hub") -> NDArray[np.float64]:

@@ -279,8 +279,31 @@ def _uniform(sig: FArray) -> float | None:
 _SUB = 64  # times per sub-block of the factorised exponential grid
 
 
+def _progression(lam: CArray, start: float, step: float, count: int) -> CArray:
+    """``e^{λ(start + j·step)}`` for j < count, shape ``(count, lam.size)`` (C order).
+
+    An exponential every :data:`_SUB` rows and complex multiplies by ``e^{λ·step}`` between
+    (a cumulative product down the rows), at a sixth of the cost of a complex exponential
+    an entry. It differs from ``exp(λ·t)`` by what rounding the phase λt costs either way
+    (|λt|·eps: 2e-9 at λt = 3e7 rad, against mpmath at the same double times, as the direct
+    exponential) plus _SUB·eps.
+    """
+    nbk = -(-count // _SUB)
+    out = np.empty((nbk, _SUB, lam.size), dtype=complex)
+    out[:, 0, :] = np.exp(np.outer(start + step * _SUB * np.arange(nbk), lam))
+    out[:, 1:, :] = np.exp(lam * step)[None, None, :]
+    np.cumprod(out, axis=1, out=out)
+    return out.reshape(nbk * _SUB, lam.size)[:count]
+
+
 def _factorised_output(
-    lam: CArray, pieces: list[Piece], sig: FArray, w_e: NDArray[Any], w_j: NDArray[Any]
+    lam: CArray,
+    pieces: list[Piece],
+    sig: FArray,
+    w_e: NDArray[Any],
+    w_j: NDArray[Any],
+    grids: dict[tuple[float, int], FArray] | None = None,
+    spacing: float | None = None,
 ) -> FArray | None:
     """``Im(w_e e^{λσ} + w_j J(σ))`` on a uniform σ grid without any (modes × times) array.
 
@@ -291,7 +314,10 @@ def _factorised_output(
     (outputs × blocks, modes) by (modes, S), about 2·N·(T/S + S) exponentials instead of N·T.
 
     Returns None where this closed form would cancel (a mode with |β|σ small, where
-    :func:`_forced` takes its power series), or the grid is not uniform.
+    :func:`_forced` takes its power series), or the grid is not uniform. ``grids``: where
+    the (modes, S) factor of each spacing is kept from one segment to the next (the same
+    modes); ``spacing``: the whole time grid's, used for every segment of it (each
+    segment's own is the same to rounding).
     """
     delta = _uniform(sig)
     if delta is None:
@@ -333,13 +359,28 @@ def _factorised_output(
     m = W.shape[0] * p
     s = min(_SUB, sig.size)
     nb = -(-sig.size // s)
-    E = np.exp(np.outer(lam, delta * np.arange(s)))  # (modes, S)
-    phase = np.exp(np.outer(sig[0] + delta * s * np.arange(nb), lam))  # (blocks, modes)
+    # (2·modes, S), real: rows 2k and 2k + 1 hold Im and Re of e^{λ_k iΔ}, so that the
+    # imaginary part the outputs need is one real product with V's (re, im) pairs, half
+    # the flops of the complex product. The same for every segment of one time grid:
+    # formed once (``grids``), with the grid's own spacing.
+    if spacing is not None:
+        delta = spacing
+    key = (delta, s)
+    E2 = grids.get(key) if grids is not None else None
+    if E2 is None:
+        E = _progression(lam, 0.0, delta, s).T
+        E2 = np.empty((2 * n, s))
+        E2[0::2], E2[1::2] = E.imag, E.real
+        if grids is not None:
+            grids[key] = E2
+    # (blocks, modes), contiguous: with a transposed view the product below came out in
+    # its order, and the matrix product copied it back (3x the time of both)
+    phase = _progression(lam, float(sig[0]), delta * s, nb)
     V = W.reshape(m, 1, n) * phase[None, :, :]  # (m, blocks, modes)
-    Z = (V.reshape(m * nb, n) @ E).reshape(W.shape[0], p, nb * s)[:, :, : sig.size]
+    Zi = (V.reshape(m * nb, n).view(np.float64) @ E2).reshape(W.shape[0], p, nb * s)
     powers = sig[None, :] ** np.arange(W.shape[0])[:, None]  # (degree, times)
-    out = np.einsum("dpt,dt->pt", Z, powers) + extra
-    return np.asarray(out.imag)
+    out = np.einsum("dpt,dt->pt", Zi[:, :, : sig.size], powers) + extra.imag
+    return np.asarray(out)
 
 
 def _blocks(profile: Profile, t: FArray, chunk: int = _CHUNK) -> Any:
@@ -420,10 +461,12 @@ def modal_response(
     # without the energy, a whole segment is one block: the factorised grid needs no
     # (modes × times) array; where it does not apply, blocks of _CHUNK times as before
     chunk = _CHUNK if energy else 1 << 20
+    grids: dict[tuple[float, int], FArray] = {}
+    spacing = _uniform(t)
     for pieces, blk_all, sig_all in _blocks(profile, t, chunk):
         if blk_all is not None and not energy:
             w_e = _free_weights(lam, qa, qda, inv_wd, cqf, cvf)
-            flex_fast = _factorised_output(lam, pieces, sig_all, w_e, w_jb)
+            flex_fast = _factorised_output(lam, pieces, sig_all, w_e, w_jb, grids, spacing)
             if flex_fast is not None:
                 r2, r1 = _rigid(pieces, sig_all)
                 q0 = qa[0] + qda[0] * sig_all + b0 * r2
