@@ -14,6 +14,7 @@ from scipy.integrate import solve_ivp
 
 import strategies
 from flexhub import ExactModel, HubBeam
+from flexhub.exact import transfer
 from reference import SYSTEMS, reference
 
 
@@ -116,7 +117,7 @@ def test_fields_on_the_axis_match_mpmath(case, key):
     # sorted by |s| and repeated past two chunks of points: each regime is then one run of
     # frequencies (taken as one slice of the points), both orders
     order = np.argsort(np.abs(s))
-    k = 2 * 8192 // (s.size * len(xs)) + 1
+    k = 2 * transfer._CHUNK // (s.size * len(xs)) + 1
     for o in (order, order[::-1]):
         got = func(np.repeat(s[o], k)[:, None], np.array(xs)[None, :])
         err = np.abs(got - np.repeat(want[o], k, axis=0)) / np.repeat(scale[o], k, axis=0)

@@ -94,7 +94,11 @@ from .modes import clamped_modes, count_below, modal_data, mode_shapes, natural_
 Array = NDArray[np.complex128]
 CArray = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
-_CHUNK = 8192
+# Points a formula is evaluated on at once: its temporaries stay in the 512 KiB L2 cache,
+# and each numpy call's ~1 us is spread over many points. Side by side on 1e6 points,
+# 16384 against 8192: theta/u 1.83x against 2.02x its floor on j-omega, 1.82x against
+# 2.02x at complex s; the fields the same within noise.
+_CHUNK = 16384
 #: Most states of a dense state-space model (A is n² doubles).
 MAX_STATES = 4000
 
