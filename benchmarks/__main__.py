@@ -240,6 +240,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
     exact = ExactModel(system)
+    from flexhub.exact import modes
     from flexhub.exact.functions import characteristic_one, characteristic_real
 
     out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}, "one_function_seconds": {}}
@@ -247,13 +248,17 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
         # a fresh model each time (ExactModel remembers the frequencies it has computed),
         # timed in turn with the floor: one evaluation of the characteristic functions the
-        # count needs at n points, and the leaner one, the one function refined on, alone
-        t, fl, one = timeit_side(
+        # count needs at n points, and the leaner one, the one function refined on, alone:
+        # the better of the whole array at once and cache-sized chunks (the whole array's
+        # large temporaries fault in fresh pages, or not, as the allocator's state has it)
+        t, fl, one_whole, one_chunks = timeit_side(
             lambda n=n: ExactModel(system).natural_frequencies(n),
             lambda lam=lam: characteristic_real(lam, *system.dimensionless),
             lambda lam=lam: characteristic_one(lam, system.dimensionless, "free"),
+            lambda lam=lam: modes._char(system.dimensionless, lam, "free"),
             repeat=repeat,
         )
+        one = min(one_whole, one_chunks)
         out["exact_seconds"][str(n)] = t
         out["floor_seconds"][str(n)] = fl
         out["one_function_seconds"][str(n)] = one

@@ -38,8 +38,14 @@ def test_first_20_modes_match_independent_mpmath_scan(name, hub):
     np.testing.assert_allclose(lam, ref, rtol=1e-12, atol=0)
 
 
+@pytest.mark.parametrize("chunk", [None, 1000])
 @pytest.mark.parametrize("hub", ["free", "clamped"])
-def test_high_modes_match_mpmath(hub):
+def test_high_modes_match_mpmath(hub, chunk, monkeypatch):
+    # chunk: the grid's cells searched and refined 1000 at a time (seven pieces) or at once
+    from flexhub.exact import modes
+
+    if chunk is not None:
+        monkeypatch.setattr(modes, "_CHUNK", chunk)
     system = HubBeam.paper()
     model = ExactModel(system)
     w = model.natural_frequencies(3000, hub=hub)
@@ -216,11 +222,17 @@ def test_bad_arguments():
         m.state_space(damping=-0.1, n_modes=3)
 
 
+@pytest.mark.parametrize("chunk", [None, 5])
 @pytest.mark.parametrize("hub", ["free", "clamped"])
-def test_sign_certificate_refuses_crowded_cells_and_counting_takes_over(monkeypatch, hub):
-    """With cells of 3π the sign changes cannot match the count: the counting route is taken."""
+def test_sign_certificate_refuses_crowded_cells_and_counting_takes_over(monkeypatch, hub, chunk):
+    """With cells of 3π the sign changes cannot match the count: the counting route is taken.
+
+    ``chunk``: cells searched at a time (the grid cut into many pieces, summed for the
+    certificate) where not the default."""
     from flexhub.exact import modes
 
+    if chunk is not None:
+        monkeypatch.setattr(modes, "_CHUNK", chunk)
     system = HubBeam.paper()
     ref = _scan_roots_mp(system, hub, 12)
     calls = []

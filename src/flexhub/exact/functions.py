@@ -451,9 +451,10 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
         out: NDArray[np.float64] = one(lam, _real_terms(lam), *dims)
         return out
     idx = np.flatnonzero(small.reshape(-1))
-    # the one or two low roots a refinement step carries: Horner on Python floats with the
-    # Taylor coefficients of det and Den′ (tip_series), a few microseconds
-    few = idx.size <= 4 and all(isinstance(v, float | int) for v in dims)
+    # up to 32 points (the low roots a refinement step carries, the first cells of a root
+    # search's grid): Horner on Python floats with the Taylor coefficients of det and Den′
+    # (tip_series), ~3 us a point, where the Krylov route costs ~0.3 ms at any size
+    few = idx.size <= 32 and all(isinstance(v, float | int) for v in dims)
     if few and idx.size == lam.size:
         out = np.empty(lam.shape)
     else:

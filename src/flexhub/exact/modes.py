@@ -112,18 +112,33 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
             np.linspace(fine, hi, int(np.ceil((hi - fine) / _CELL)) + 1),
         ]
     )
-    g = _char(dims, grid, hub)
-    sg = np.sign(g)
-    cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
-    if cells.size != top or not np.all(sg):
+    # chunk by chunk of cells, each refined as soon as its signs are known: every temporary
+    # stays cache-sized, and off fresh pages (at 1e5 roots, page faults on the large
+    # temporaries took a quarter of the time here)
+    roots: list[FArray] = []
+    changes = found = 0
+    for a in range(0, grid.size - 1, _CHUNK):
+        gs = grid[a : a + _CHUNK + 1]
+        g = characteristic_one(gs, dims, hub)
+        sg = np.sign(g)
+        if not np.all(sg):
+            return _isolated_by_counting(dims, n, hub, grid)
+        cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
+        changes += cells.size
+        i = cells[: n - found]
+        if i.size:
+            roots.append(
+                newton_brackets(
+                    lambda lam: characteristic_one_slope(lam, dims, hub),
+                    gs[i],
+                    gs[i + 1],
+                    values=(g[i], g[i + 1]),
+                )
+            )
+            found += i.size
+    if changes != top:
         return _isolated_by_counting(dims, n, hub, grid)
-    i = cells[:n]
-    return newton_brackets(
-        lambda lam: _char_slope(dims, lam, hub),
-        grid[i],
-        grid[i + 1],
-        values=(g[i], g[i + 1]),
-    )
+    return np.concatenate(roots)
 
 
 def _isolated_by_counting(dims: Dims, n: int, hub: Hub, grid: FArray) -> FArray:
