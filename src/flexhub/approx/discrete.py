@@ -102,17 +102,21 @@ class DiscreteModel(Model):
         """:meth:`_build` for dense blocks (assumed modes): numpy arrays, no sparse detour."""
         p = self.system
         N = p.appendages
-        n = 1 + N * Mqq.shape[0]
+        q, rows = Mqq.shape[0], Gq.shape[0]
+        n = 1 + N * q
         M = np.zeros((n, n))
         M[0, 0] = p.total_inertia
         M[0, 1:] = M[1:, 0] = row
-        M[1:, 1:] = sla.block_diag(*[Mqq] * N)
         K = np.zeros((n, n))
-        K[1:, 1:] = sla.block_diag(*[Kqq] * N)
-        G = np.zeros((N * Gq.shape[0], n))
-        G[:, 1:] = sla.block_diag(*[Gq] * N)
-        C = p.kelvin_voigt * K
-        C[1:, 1:] += (p.beam_viscous / p.linear_density) * sla.block_diag(*[Mb] * N)
+        G = np.zeros((N * rows, n))
+        Mbeam = np.zeros((n, n))
+        # the appendages' blocks on the diagonal, by slices (scipy's block_diag cost ~0.1 ms
+        # a call here, a tenth of the whole N = 20 model)
+        for k in range(N):
+            b = slice(1 + k * q, 1 + (k + 1) * q)
+            M[b, b], K[b, b], Mbeam[b, b] = Mqq, Kqq, Mb
+            G[k * rows : (k + 1) * rows, b] = Gq
+        C = p.kelvin_voigt * K + (p.beam_viscous / p.linear_density) * Mbeam
         C[0, 0] += p.hub_viscous
         self._M, self._K, self._G, self._C = M, K, G, C
 
