@@ -32,6 +32,8 @@ from flexhub import AssumedModesModel, ExactModel, FiniteElementModel, HubBeam
 from flexhub.approx.assumed_modes import IllConditionedWarning
 
 HERE = Path(__file__).resolve().parent
+#: Points a chunked floor takes at a time: the exact model's own chunk (its fields and θ/u).
+_FLOOR_CHUNK = 16384
 
 
 def timeit(func: Callable[[], Any], repeat: int, warmup: int = 1) -> float:
@@ -154,15 +156,35 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
             for i, k in enumerate(pick)
         )
         n_mp = int(pick.size)
-    t_big, t_floor, *t_kern = timeit_side(
+    # the floor, the better of two ways: the calls on the whole arrays, and in chunks into
+    # outputs made once (no temporaries faulting in fresh pages, as the exact path's chunks)
+    outs = [np.empty(lam.shape) for _ in range(3)]
+
+    def floor_chunks() -> None:
+        for i in range(0, lam.size, _FLOOR_CHUNK):
+            part = lam[i : i + _FLOOR_CHUNK]
+            np.exp(np.negative(part), out=outs[0][i : i + _FLOOR_CHUNK])
+            np.cos(part, out=outs[1][i : i + _FLOOR_CHUNK])
+            np.sin(part, out=outs[2][i : i + _FLOOR_CHUNK])
+
+    t_big, t_floor_whole, t_floor_chunks, *t_kern = timeit_side(
         lambda: exact.hub_angle(s_big),
         lambda: (np.exp(-lam), np.cos(lam), np.sin(lam)),
+        floor_chunks,
         *kernels,
         repeat=repeat,
     )
-    # complex s (off the axis): two complex exponentials a point
+    t_floor = min(t_floor_whole, t_floor_chunks)
+    # complex s (off the axis): two complex exponentials a point, timed in turn with it
     zs = lam * np.exp(0.3j)
-    t_cfloor = timeit(lambda: (np.exp(-zs), np.exp(1j * zs)), repeat)
+    couts = [np.empty(zs.shape, dtype=complex) for _ in range(2)]
+
+    def cfloor_chunks() -> None:
+        for i in range(0, zs.size, _FLOOR_CHUNK):
+            part = zs[i : i + _FLOOR_CHUNK]
+            np.exp(np.negative(part), out=couts[0][i : i + _FLOOR_CHUNK])
+            np.exp(1j * part, out=couts[1][i : i + _FLOOR_CHUNK])
+
     s_c = 1j * big * np.exp(-0.6j)  # |s| as on the axis, 0.6 rad into the left half-plane
 
     def with_kernels_c() -> Any:
@@ -170,7 +192,14 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
 
     ck = [with_kernels_c] if kernels else []
     c_diff = float(np.max(np.abs(with_kernels_c() / exact.hub_angle(s_c) - 1))) if kernels else None
-    t_cbig, *t_ckern = timeit_side(lambda: exact.hub_angle(s_c), *ck, repeat=repeat)
+    t_cbig, t_cfloor_whole, t_cfloor_chunks, *t_ckern = timeit_side(
+        lambda: exact.hub_angle(s_c),
+        lambda: (np.exp(-zs), np.exp(1j * zs)),
+        cfloor_chunks,
+        *ck,
+        repeat=repeat,
+    )
+    t_cfloor = min(t_cfloor_whole, t_cfloor_chunks)
     mp_cerr = None
     if ref is not None:  # the same sampled points, off the axis
         gc = exact.hub_angle(s_c[pick])
@@ -671,7 +700,8 @@ def markdown(res: dict[str, Any]) -> str:
         f"{f['scipy_signal_points_per_s']:.3g} points/s | "
         f"{f['exact_points_per_s'] / f['scipy_signal_points_per_s']:.0f}× |",
         f"| 1. θ/u on s = jω, {f['big_points']} points | {f['exact_ns_per_point_at_big']:.0f} ns "
-        f"a point (floor: numpy's exp, cos, sin on the same λ, "
+        f"a point (floor: numpy's exp, cos, sin on the same λ, the better of whole arrays "
+        f"and chunks, "
         f"{f['floor_ns_per_point']:.0f} ns; largest relative error at "
         f"{f['mp_points']} sampled points against mpmath: "
         f"{_num(f['mp_max_rel_error']):.1e}) | | "
@@ -691,7 +721,8 @@ def markdown(res: dict[str, Any]) -> str:
             else []
         ),
         f"| 1. θ/u at complex s, {f['big_points']} points | {f['complex_ns_per_point']:.0f} ns "
-        f"a point (floor: two complex exp, {f['complex_floor_ns_per_point']:.0f} ns; largest "
+        f"a point (floor: two complex exp, the better of whole arrays and chunks, "
+        f"{f['complex_floor_ns_per_point']:.0f} ns; largest "
         f"relative error at the same {f['mp_points']} points, 0.6 rad off the axis, against "
         f"mpmath: {_num(f['complex_mp_max_rel_error']):.1e}) | | "
         f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
