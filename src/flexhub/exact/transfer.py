@@ -94,11 +94,14 @@ from .modes import clamped_modes, count_below, modal_data, mode_shapes, natural_
 Array = NDArray[np.complex128]
 CArray = NDArray[np.complex128]
 _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
-# Points a formula is evaluated on at once: its temporaries stay in the 512 KiB L2 cache,
-# and each numpy call's ~1 us is spread over many points. Side by side on 1e6 points,
-# 16384 against 8192: theta/u 1.83x against 2.02x its floor on j-omega, 1.82x against
-# 2.02x at complex s; the fields the same within noise.
+# Points a formula is evaluated on at once: 128 KiB a temporary (16384 doubles, 8192
+# complex), which stay in the 512 KiB L2 cache, spread each numpy call's ~1 us over many
+# points, and stay under glibc's mmap threshold: larger temporaries are mapped afresh and
+# fault in every page (measured: complex chunks of 16384 cost 115 ns a point, 97 with the
+# allocator told to keep its pages, 103 at 8192). Side by side on 1e6 points, theta/u on
+# j-omega at 16384 against 8192: 1.83x against 2.02x its floor.
 _CHUNK = 16384
+_CHUNK_COMPLEX = 8192
 #: Most states of a dense state-space model (A is n² doubles).
 MAX_STATES = 4000
 
@@ -212,9 +215,10 @@ class ExactModel(Model):
         out = np.empty(flat.shape, dtype=complex)
         step = self._hub_angle_flat if self._damping is None else self._hub_angle_damped
         # Work in cache-sized chunks: the formula has ~40 temporaries, and at 1e6 points
-        # allocating them (not the arithmetic) would dominate.
-        for i in range(0, flat.size, _CHUNK):
-            out[i : i + _CHUNK] = step(flat[i : i + _CHUNK])
+        # allocating them (not the arithmetic) would dominate. On s = jω they are real.
+        size = _CHUNK if self._damping is None and not flat.real.any() else _CHUNK_COMPLEX
+        for i in range(0, flat.size, size):
+            out[i : i + size] = step(flat[i : i + size])
         if self._n > 1:
             out = _scaled(out, 1.0 / self._n)
         return out.reshape(sa.shape)
@@ -387,7 +391,7 @@ class ExactModel(Model):
         sf = sa.reshape(-1)
         inv = np.broadcast_to(np.arange(sf.size).reshape(sa.shape), shape).reshape(-1)
         xb = np.broadcast_to(xhat, shape).reshape(-1)
-        block = _CHUNK
+        block = _CHUNK_COMPLEX  # off the axis: complex temporaries
         ordered = sf.size >= 2 and not np.any(inv[1:] < inv[:-1])
         # on s = jω the regimes chunk the points themselves, after forming each frequency's
         # coefficients once (blocks here would form them again, ~60 us a block, for each)
