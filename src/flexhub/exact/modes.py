@@ -13,11 +13,13 @@ exact count. The rigid-body mode at ω = 0 is not counted.
 
 Roots
 -----
-A coarse grid in λ is counted, every cell that holds more than one root is split until each
-holds one, and each root is refined on the sign of the scaled Δ_f (free) or Δ_c (clamped) to
-the last bit, by safeguarded regula falsi (Illinois) that never leaves its bracket. Δ is
-continuous and changes sign once in each such cell, so no root is skipped or found twice, at
-any mode number: the scaled forms neither overflow nor cancel.
+The scaled Δ_f (free) or Δ_c (clamped) is evaluated on a grid in λ, chunk by chunk of cells;
+if exactly J(top) cells show a sign change, each holds one root and no other cell any (the
+certificate: one count). Otherwise every cell is counted and the crowded ones are split until
+each holds one. Each root is refined to the last bit by Newton's method kept in its bracket
+(:func:`~flexhub.lti.roots.newton_brackets`; safeguarded regula falsi, Anderson–Björck, for any
+bracket it leaves open). Δ is continuous and changes sign once in each such cell, so no root
+is skipped or found twice, at any mode number: the scaled forms neither overflow nor cancel.
 """
 
 from __future__ import annotations
