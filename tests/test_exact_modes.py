@@ -331,13 +331,15 @@ def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):
     system = HubBeam.paper().replace(tip_mass=0.0, tip_inertia=0.0)
     dims = system.dimensionless
     sizes = []
-    slope = modes._char_slope
+    slope = modes.characteristic_one_slope  # what the search refines with
     monkeypatch.setattr(
-        modes, "_char_slope", lambda d, lam, h: sizes.append(lam.size) or slope(d, lam, h)
+        modes,
+        "characteristic_one_slope",
+        lambda lam, d, h: sizes.append(lam.size) or slope(lam, d, h),
     )
     n = 3000
     lam = modes.natural_lambdas(dims, n, "clamped")
-    assert sum(sizes) <= 1.2 * n, sum(sizes) / n  # 12 a root when it halved
+    assert n <= sum(sizes) <= 1.2 * n, sum(sizes) / n  # 12 a root when it halved
     idx = np.array([1, 10, 100, 1000, 3000])
     with mp.workdps(50):
         ref = [

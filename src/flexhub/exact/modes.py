@@ -76,18 +76,6 @@ def _char(dims: Dims, lam: FArray, hub: Hub) -> FArray:
     )
 
 
-def _char_slope(dims: Dims, lam: FArray, hub: Hub) -> tuple[FArray, FArray]:
-    """:func:`characteristic_one_slope` in cache-sized chunks of ``lam``."""
-    if lam.size <= _CHUNK:
-        return characteristic_one_slope(lam, dims, hub)
-    f, d = np.empty(lam.shape), np.empty(lam.shape)
-    for i in range(0, lam.size, _CHUNK):
-        f[i : i + _CHUNK], d[i : i + _CHUNK] = characteristic_one_slope(
-            lam[i : i + _CHUNK], dims, hub
-        )
-    return f, d
-
-
 #: Width of the cells whose ends are compared (roots are about π apart at high λ).
 _CELL = np.pi / 2
 
