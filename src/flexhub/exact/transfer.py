@@ -187,6 +187,9 @@ class ExactModel(Model):
         """θ̄/ū on s = jω from the real product forms; λ = √(|ω|/ω_ref) > 1.5, real."""
         dcr, dfr = hub_ratio_real(lam, *self._dims)
         dcr *= self._L / self._EI
+        if dfr.all():  # no exact pole among the points (the rule): one plain division
+            dcr /= dfr
+            return dcr
         return np.divide(dcr, dfr, out=np.full(lam.shape, np.inf), where=dfr != 0)
 
     def _hub_angle_axis_series(self, w: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -200,9 +203,14 @@ class ExactModel(Model):
         z = w / self._wref
         mu = z * z
         det, den = horner_pair(tip_series(self._dims), mu)  # as the compiled kernel does
-        out = np.full(w.shape, -np.inf)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            np.divide((self._L / self._EI) * det, mu * den, out=out, where=den != 0)
+            det *= self._L / self._EI
+            den *= mu
+            if den.all():  # the divisions the masked call below does, where it does them
+                out = np.divide(det, den, out=det)
+            else:
+                out = np.full(w.shape, -np.inf)
+                np.divide(det, den, out=out, where=den != 0)
             tiny = mu < 1e-200
             if tiny.any():
                 out[tiny] = (-1.0 / self._one.total_inertia) / w[tiny] / w[tiny]
@@ -241,7 +249,9 @@ class ExactModel(Model):
             g[huge] = real_scale(inverse_square(sa[huge]), 1.0 / one.hub_inertia)
         return np.where(np.isinf(g), g, np.where(sa.imag == 0, g.real + 0j, g))
 
-    def _hub_angle_flat(self, sa: Array) -> Array:
+    def _hub_angle_flat(self, sa: Array) -> NDArray[Any]:
+        """θ̄/ū at one chunk of points: real where they are all on s = jω (the caller's
+        complex output takes it), complex otherwise."""
         scale = self._L / self._EI
         if not sa.real.any():
             # all on s = jω (the common FRF case): real arithmetic, no complex masks
@@ -253,14 +263,24 @@ class ExactModel(Model):
                     c = tip_series(self._dims)
                     J = self._one.total_inertia
                     return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
+                # real results: the caller's complex output takes them (imaginary part 0)
                 if lam.min() > SMALL_LAMBDA:
-                    return self._hub_angle_axis(lam).astype(np.complex128)
+                    return self._hub_angle_axis(lam)
                 small = lam <= SMALL_LAMBDA
+                k = np.flatnonzero(small)
+                if k.size == lam.size:
+                    return self._hub_angle_axis_series(w)
                 r = np.empty(lam.shape)
+                a, b = int(k[0]), int(k[-1]) + 1
+                if b - a == k.size and (a == 0 or b == lam.size):
+                    # the series range is one end of the points (a sorted grid): slices
+                    r[a:b] = self._hub_angle_axis_series(w[a:b])
+                    rest = slice(b, None) if a == 0 else slice(0, a)
+                    r[rest] = self._hub_angle_axis(lam[rest])
+                    return r
                 r[small] = self._hub_angle_axis_series(w[small])
-                if not small.all():
-                    r[~small] = self._hub_angle_axis(lam[~small])
-                return r.astype(np.complex128)
+                r[~small] = self._hub_angle_axis(lam[~small])
+                return r
         z, huge = self._z_huge(sa)
         mu = -(z * z)
         amu = np.abs(mu)
