@@ -244,7 +244,12 @@ class DiscreteModel(Model):
             K = (G.T @ G).tocsc()
             k = min(n + 3, M.shape[0] - 2)
             shift = -((1e-3 * self.system.frequency_scale) ** 2)  # K − σM positive definite
-            _, vecs = spla.eigsh(K, k=k, M=M, sigma=shift, which="LM")
+            # a Lanczos basis of k + k/4 vectors rather than ARPACK's default 2k + 1 where k
+            # is large: each restart is cheaper, and few are needed (measured on four
+            # systems: 100 modes at E = 600 in 66-81 ms against 86-91, 3 appendages 199
+            # against 227; for k under 40 the default was as fast or faster)
+            ncv = min(k + max(20, k // 4), M.shape[0] - 1) if k > 40 else None
+            _, vecs = spla.eigsh(K, k=k, M=M, sigma=shift, which="LM", ncv=ncv)
             num = np.sqrt(np.sum(np.asarray(G @ vecs) ** 2, axis=0))
             den = np.sqrt(np.einsum("ij,ij->j", vecs, np.asarray(M @ vecs)))
             pos = np.sort((num / den)[num / den > floor])
