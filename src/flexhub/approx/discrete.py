@@ -261,7 +261,10 @@ class DiscreteModel(Model):
         # ±ω pair up about 0, with up to three zero eigenvalues (rigid mode, shape mismatch)
         k = min(2 * n + 6, H.shape[0] - 2)
         sigma = -1e-3 * self.system.frequency_scale
-        vals = spla.eigsh(H, k=k, M=B, sigma=sigma, which="LM", return_eigenvectors=False)
+        # the basis as above (100 modes: E = 2000 in 506 ms against 689, E = 5000 in 1.73 s
+        # against 2.06, the same frequencies to 2e-14 of the mesh's error)
+        ncv = min(k + max(20, k // 4), H.shape[0] - 1) if k > 40 else None
+        vals = spla.eigsh(H, k=k, M=B, sigma=sigma, which="LM", return_eigenvectors=False, ncv=ncv)
         pos = np.sort(vals[vals > floor])
         if pos.size < n:  # pragma: no cover - would need a wider Lanczos window
             raise RuntimeError("the sparse eigen-solution found fewer modes than asked for")
