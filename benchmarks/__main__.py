@@ -63,14 +63,6 @@ def timeit_side(*funcs: Callable[[], Any], repeat: int, warmup: int = 1) -> list
     return [statistics.median(ts) for ts in times]
 
 
-def timeit_pair(
-    a: Callable[[], Any], b: Callable[[], Any], repeat: int, warmup: int = 1
-) -> tuple[float, float]:
-    """:func:`timeit_side` for two functions."""
-    ta, tb = timeit_side(a, b, repeat=repeat, warmup=warmup)
-    return ta, tb
-
-
 def machine() -> dict[str, Any]:
     info: dict[str, Any] = {
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
@@ -369,13 +361,13 @@ def bench_blas_threads(repeat: int) -> dict[str, Any]:
         finally:
             blas.ThreadpoolController, blas._controller = saved, saved_controller
 
-    idle_default, idle_one = timeit_pair(unlimited, work, repeat)
+    idle_default, idle_one = timeit_side(unlimited, work, repeat=repeat)
     pid = os.fork()
     if pid == 0:  # the other process: a busy loop until it is killed
         while True:
             pass
     try:
-        busy_default, busy_one = timeit_pair(unlimited, work, repeat)
+        busy_default, busy_one = timeit_side(unlimited, work, repeat=repeat)
     finally:
         os.kill(pid, 9)
         os.waitpid(pid, 0)
