@@ -179,16 +179,11 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
 
     s_c = 1j * big * np.exp(-0.6j)  # |s| as on the axis, 0.6 rad into the left half-plane
 
-    def with_kernels_c() -> Any:
-        return kernels_on(s_c)
-
-    ck = [with_kernels_c] if kernels else []
-    c_diff = float(np.max(np.abs(with_kernels_c() / exact.hub_angle(s_c) - 1))) if kernels else None
-    t_cbig, t_cfloor_whole, t_cfloor_chunks, *t_ckern = timeit_side(
+    # (no compiled kernel at complex s: with FLEXHUB_COMPILED=1 the numpy path runs there)
+    t_cbig, t_cfloor_whole, t_cfloor_chunks = timeit_side(
         lambda: exact.hub_angle(s_c),
         lambda: (np.exp(-zs), np.exp(1j * zs)),
         cfloor_chunks,
-        *ck,
         repeat=repeat,
     )
     t_cfloor = min(t_cfloor_whole, t_cfloor_chunks)
@@ -220,8 +215,6 @@ def bench_frf(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         "big_points": sizes["frf_big"],
         "compiled_ns_per_point": 1e9 * t_kern[0] / big.size if t_kern else None,
         "compiled_differing": compiled_diff.get("differing"),
-        "complex_compiled_ns_per_point": 1e9 * t_ckern[0] / big.size if t_ckern else None,
-        "complex_compiled_max_rel_diff": c_diff,
     }
 
 
@@ -718,17 +711,6 @@ def markdown(res: dict[str, Any]) -> str:
         f"relative error at the same {f['mp_points']} points, 0.6 rad off the axis, against "
         f"mpmath: {_num(f['complex_mp_max_rel_error']):.1e}) | | "
         f"{f['complex_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}× floor |",
-        *(
-            [
-                f"| 1. same, compiled kernels | {f['complex_compiled_ns_per_point']:.0f} ns a "
-                "point (within the rounding of the numpy path's expression; largest relative "
-                f"difference {f['complex_compiled_max_rel_diff']:.1e}) | | "
-                f"{f['complex_compiled_ns_per_point'] / f['complex_floor_ns_per_point']:.2g}×"
-                " floor |"
-            ]
-            if f.get("complex_compiled_ns_per_point")
-            else []
-        ),
     ]
     mo = res["modes"]
     for n, t in mo["exact_seconds"].items():

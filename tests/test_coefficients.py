@@ -36,7 +36,6 @@ def test_the_two_copies_agree_at_complex_lambda(seed):
     rng = np.random.default_rng(seed)
     dims = tuple(rng.uniform(0.0, 3.0, 4))
     lam = rng.uniform(1.6, 300.0, 500) * np.exp(1j * rng.uniform(0.0, np.pi / 4, 500))
-    dc, df = functions.characteristic_complex(lam, *dims)
     E, F = np.exp(-lam), np.exp(1j * lam)
     chs, shs, cs, ss = 1 + E * E, 1 - E * E, 1 + F * F, 1j * (1 - F * F)
     terms = (4 * E * F, shs * cs, chs * ss, chs * cs, shs * ss)
@@ -45,8 +44,13 @@ def test_the_two_copies_agree_at_complex_lambda(seed):
     ref_f = sum(a * t for a, t in zip(a_f, terms, strict=True))
     sc = np.max(np.abs(np.array(a_c)), axis=0)
     sf = np.max(np.abs(np.array(a_f)), axis=0)
-    np.testing.assert_array_less(np.abs(dc - ref_c) / sc, 1e-13)
-    np.testing.assert_array_less(np.abs(df - ref_f) / sf, 1e-13)
+    # both regroupings: characteristic_complex and the lean in-place hub_ratio_complex
+    for dc, df in (
+        functions.characteristic_complex(lam, *dims),
+        functions.hub_ratio_complex(lam, *dims),
+    ):
+        np.testing.assert_array_less(np.abs(dc - ref_c) / sc, 1e-13)
+        np.testing.assert_array_less(np.abs(df - ref_f) / sf, 1e-13)
 
 
 def test_the_generated_file_is_what_the_generator_writes():

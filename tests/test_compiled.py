@@ -2,7 +2,7 @@
 
 On s = jω the kernel is the numpy path's arithmetic on numpy's transcendental values above
 λ = 1.5, and its Horner sums in the same order below: θ/u must be equal bit for bit. At
-complex s the kernels must stay within the rounding bound of the numpy path's expressions.
+complex s there is no kernel: the numpy path runs, so bit for bit there too.
 """
 
 import sys
@@ -18,8 +18,6 @@ from flexhub.exact.functions import SMALL_LAMBDA
 from reference import reference
 
 pytest.importorskip("numba")
-
-U = np.finfo(float).eps / 2
 
 
 def _both(f):
@@ -103,64 +101,17 @@ def test_asked_for_without_numba_says_how_to_install(monkeypatch):
         compiled.use(None)
 
 
-class _Mag:
-    """An expression evaluated in magnitudes: |a ± b| → |a| + |b|, |ab| → |a||b|. What a
-    floating-point evaluation of the same expression can be off by is a small multiple of
-    the unit roundoff times this value."""
-
-    def __init__(self, v):
-        self.v = np.abs(v.v if isinstance(v, _Mag) else v)
-
-    def __add__(self, o):
-        return _Mag(self.v + _Mag(o).v)
-
-    __radd__ = __sub__ = __rsub__ = __add__
-
-    def __mul__(self, o):
-        return _Mag(self.v * _Mag(o).v)
-
-    __rmul__ = __mul__
-
-    def __neg__(self):
-        return self
-
-
-def _rounding_bound(lam, dims):
-    """The magnitude evaluation of characteristic_complex's expression (as written there)."""
-    from flexhub.exact.functions import _dc_real, _df_real
-
-    E, F = _Mag(np.exp(-lam)), _Mag(np.exp(1j * lam))
-    E2, F2 = E * E, F * F
-    chs, shs, cs, ss = 1.0 + E2, 1.0 - E2, 1.0 + F2, 1.0 - F2
-    shc, chs_ = shs * cs, chs * ss
-    t = (4.0 * E * F, shc + chs_, shc - chs_, chs * cs, shs * ss)
-    m = _Mag(lam)
-    return _dc_real(m, t, *dims).v, _df_real(m, t, *dims).v
-
-
-def test_theta_u_products_at_complex_s_within_rounding_of_the_numpy_path(both):
-    # the kernels' θ/u above |λ| = 1.5 against the numpy path's, within the rounding bound of
-    # the expressions (evaluated in magnitudes) carried through the ratio scale·Δ_c/Δ_f
-    from flexhub.exact.functions import canonical_lambda_of, characteristic_complex
-
-    for system in (HubBeam.paper(), HubBeam.paper().replace(tip_mass=0.0, hub_radius=0.0)):
-        ex = ExactModel(system)
-        dims = system.dimensionless
-        r = np.geomspace(1.5, 3e3, 4001) ** 2  # |z| = |λ|²
-        z = r * np.exp(1j * np.linspace(-3.1, 3.1, r.size))
-        flip = np.signbit((-(z * z)).imag)
-        g0, g1 = both(lambda ex=ex, z=z, flip=flip: ex._hub_products(z, -(z * z)))
-        lam = canonical_lambda_of(z, flip)
-        dc, df = characteristic_complex(lam, *dims)
-        bc, bf = _rounding_bound(lam, dims)
-        scale = system.length / system.bending_stiffness
-        g = np.abs(dc / df)
-        # observed up to 3 units; 16 leaves room for another machine's rounding
-        bound = 16 * U * scale * (bc / np.abs(df) + np.abs(dc) * bf / np.abs(df) ** 2 + g)
-        assert np.all(np.abs(g1 - g0) <= bound), np.max(np.abs(g1 - g0) / bound)
-        zc = z.conj()  # s and conj(s): conjugate values, bit for bit
-        _, h1 = both(lambda ex=ex, zc=zc: ex._hub_products(zc, -(zc * zc)))
-        np.testing.assert_array_equal(h1, g1.conj())
+def test_theta_u_at_complex_s_is_the_numpy_path_bit_for_bit(both):
+    # no kernel at complex s (one could not repeat numpy's fused complex multiply): with the
+    # kernels on, the numpy path, to the last bit, on a sweep with both regimes in one chunk
+    # and one regime a chunk, points on the axes among them
+    ex = ExactModel(HubBeam.paper())
+    w0 = ex.system.frequency_scale
+    lam = np.geomspace(1e-2, 300.0, 40000)
+    s = w0 * lam**2 * np.exp(1j * np.linspace(-3.1, 3.1, lam.size))
+    s[::997] = 1j * s[::997].imag
+    g0, g1 = both(lambda: ex.hub_angle(s))
+    np.testing.assert_array_equal(g1, g0)
 
 
 def test_theta_u_at_complex_s_compiled_against_mpmath(both):

@@ -52,9 +52,37 @@ def _far(model, s):
 
 def test_hub_angle_matches_mpmath(case):
     _, model, _, pts, refs = case
-    got = model.hub_angle(np.array(pts))
     want = np.array([r["theta"] for r in refs])
-    np.testing.assert_array_less(np.abs(got - want) / np.abs(want), 1e-10)
+    # all the points at once (mixed regimes: the general path) and each alone (off the axes
+    # a single point is one regime: the fast path)
+    for got in (model.hub_angle(np.array(pts)), np.array([model.hub_angle(p) for p in pts])):
+        np.testing.assert_array_less(np.abs(got - want) / np.abs(want), 1e-10)
+
+
+def test_one_regime_off_the_axes_takes_the_fast_path(monkeypatch):
+    # long sorted sweeps off the axis, all in the series range or all in the product forms:
+    # against mpmath at sampled points, conjugate symmetric to the last bit, and without the
+    # general path (made to fail here); a point on an axis among them sends its chunk there
+    system = HubBeam.paper()
+    m = ExactModel(system)
+    wr = system.frequency_scale
+    general = transfer.ExactModel._hub_angle_general
+    monkeypatch.setattr(transfer.ExactModel, "_hub_angle_general", None)
+    for lo, hi in ((1e-3, 1.45), (1.55, 300.0)):
+        lam = np.geomspace(lo, hi, 20000)
+        s = wr * lam**2 * np.exp(1j * np.linspace(0.2, 3.0, lam.size))
+        g = m.hub_angle(s)
+        np.testing.assert_array_equal(m.hub_angle(s.conj()), g.conj())
+        pick = np.linspace(0, s.size - 1, 7).astype(int)
+        want = np.array([reference(system, complex(s[k]))["theta"] for k in pick])
+        np.testing.assert_array_less(np.abs(g[pick] - want) / np.abs(want), 1e-10)
+    s[5] = 1j * abs(s[5])
+    with pytest.raises(TypeError):  # the general path, which is None here
+        m.hub_angle(s)
+    monkeypatch.setattr(transfer.ExactModel, "_hub_angle_general", general)
+    g = m.hub_angle(s)
+    assert g[5].imag == 0 and g[5] == m.hub_angle(s[5])
+    np.testing.assert_allclose(g[5], reference(system, complex(s[5]))["theta"], rtol=1e-10)
 
 
 @pytest.mark.parametrize("key", ["deflection", "slope", "moment"])
@@ -348,7 +376,7 @@ def test_canonical_lambda_from_z_with_one_square_root():
     edges = [complex(a, b) for a in (0.0, -0.0, 2.5, -2.5) for b in (0.0, -0.0, 1.5, -1.5)]
     z = np.concatenate([z, edges])
     flip = np.signbit((-(z * z)).imag)
-    lam = canonical_lambda_of(z, flip)
+    lam = canonical_lambda_of(z)
     ref, ref_flip = canonical_lambda(-(z * z))
     np.testing.assert_array_equal(flip, ref_flip)
     ok = np.abs(z) > 0
@@ -358,5 +386,6 @@ def test_canonical_lambda_from_z_with_one_square_root():
     mu = (lam * lam) ** 2  # λ⁴ is μ itself, or its conjugate where flipped
     want = np.where(flip, -(z * z).conj(), -(z * z))
     np.testing.assert_allclose(mu[ok], want[ok], rtol=1e-14)
-    zc = z.conj()
-    np.testing.assert_array_equal(canonical_lambda_of(zc, np.signbit((-(zc * zc)).imag)), lam)
+    # s, conj(s) and −s (the same μ) meet at the same λ, bit for bit
+    for other in (z.conj(), -z, -z.conj()):
+        np.testing.assert_array_equal(canonical_lambda_of(other), lam)

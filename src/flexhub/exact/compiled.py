@@ -9,10 +9,12 @@ functions, compiled; no fastmath, so nothing is reassociated or fused into an FM
 values are the numpy path's **bit for bit**: a test holds them equal with
 ``array_equal``. On the series range (λ ≤ 1.5) it sums the same two polynomials by Horner's
 rule in the numpy path's order (:func:`~flexhub.exact.functions.horner_pair`), so there too:
-θ/u on s = jω is the numpy path's bit for bit everywhere. At complex s two more kernels form
-the canonical λ and then do the arithmetic of the characteristic functions and their ratio on
-numpy's e^{−λ} and e^{iλ}, within the expressions' rounding bound (numpy's complex multiply
-may fuse a multiply-add). The fields (deflection, slope, moment) keep their numpy paths.
+θ/u on s = jω is the numpy path's bit for bit everywhere. At complex s there is no kernel:
+numpy's complex multiply fuses multiply-adds (its SIMD loops), which a scalar loop does not
+repeat, so a kernel's values would differ from the numpy path's in the last bits (up to
+1.3e-15 relative, measured), and it bought 7 % over the in-place numpy formula
+(:func:`~flexhub.exact.functions.hub_ratio_complex`). There, and for the fields (deflection,
+slope, moment), the numpy paths run with the kernels on or off.
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
@@ -126,49 +128,7 @@ def _hub_jw(
         out[i] = (scale * det) / (mu * dp) if dp != 0 else -math.inf
 
 
-def _canonical(z: Any, flip: Any, lam: Any) -> None:
-    for i in range(z.size):
-        # canonical_lambda_of at one point: √μ = ±i z exactly, the one in the first quadrant
-        zf = z[i].conjugate() if flip[i] else z[i]
-        a, b = zf.real, zf.imag
-        qa, qb = (-b, a) if math.copysign(1.0, a) > 0 else (b, -a)
-        re = math.sqrt(0.5 * (math.sqrt(qa * qa + qb * qb) + qa))  # as canonical_lambda_of
-        lam[i] = complex(re, qb / (2.0 * re) if re > 0 else 0.0)
-
-
-def _products(
-    lam: Any,
-    E: Any,
-    F: Any,
-    flip: Any,
-    r: Any,
-    m: Any,
-    j: Any,
-    h: Any,
-    scale: Any,
-    out: Any,
-) -> None:
-    inf = complex(math.inf, 0.0)
-    for i in range(lam.size):
-        # characteristic_complex at one point, on numpy's e^{−λ} and e^{iλ}
-        e = E[i]
-        f = F[i]
-        E2 = e * e
-        F2 = f * f
-        chs = 1.0 + E2
-        shs = 1.0 - E2
-        cs = 1.0 + F2
-        ss = 1j * (1.0 - F2)
-        shc = shs * cs
-        chs_ = chs * ss
-        t = (4.0 * e * f, shc + chs_, shc - chs_, chs * cs, shs * ss)
-        dc = _DC(lam[i], t, r, m, j, h) * scale
-        df = _DF(lam[i], t, r, m, j, h)
-        g = dc / df if df != 0 else inf
-        out[i] = g.conjugate() if flip[i] else g
-
-
-_SOURCES = {"hub_jw": _hub_jw, "canonical": _canonical, "products": _products}
+_SOURCES = {"hub_jw": _hub_jw}
 
 
 def _kernel(name: str) -> Any:
@@ -212,30 +172,4 @@ def hub_angle_jw(
     out = np.empty(w.shape, dtype=complex)
     cdet, cden = (np.ascontiguousarray(v) for v in coef)
     _kernel("hub_jw")(w, lam, e, c, s, *dims, scale, wref, cdet, cden, inertia, SMALL_LAMBDA, out)
-    return out
-
-
-def hub_angle_products(
-    z: NDArray[np.complex128],
-    flip: NDArray[np.bool_],
-    dims: tuple[float, float, float, float],
-    scale: float,
-) -> NDArray[np.complex128]:
-    """θ̄/ū at complex s for |λ| > 1.5 (``ExactModel._hub_products``), from z = s/ω_ref.
-
-    One kernel forms the canonical λ (:func:`~flexhub.exact.functions.canonical_lambda_of`,
-    the same choice of root; s and conj(s) still meet at the same λ bit for bit), numpy takes
-    e^{−λ} and e^{iλ}, a second kernel does the arithmetic of the characteristic functions,
-    the ratio and the conjugation. numpy's complex multiply rounds differently from a scalar
-    one (it may fuse a multiply-add), so the values agree with the numpy path within the
-    rounding bound of its expressions (a test evaluates the bound), not bit for bit.
-    """
-    z = np.ascontiguousarray(z, dtype=complex).reshape(-1)
-    flip = np.ascontiguousarray(flip).reshape(-1)
-    lam = np.empty(z.shape, dtype=complex)
-    _kernel("canonical")(z, flip, lam)
-    E = np.exp(-lam)
-    F = np.exp(1j * lam)
-    out = np.empty(z.shape, dtype=complex)
-    _kernel("products")(lam, E, F, flip, *dims, scale, out)
     return out

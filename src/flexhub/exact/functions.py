@@ -129,26 +129,35 @@ def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:
     return np.sqrt(np.sqrt(np.where(flip, mu.conj(), mu))), flip
 
 
-def canonical_lambda_of(z: Array, flip: NDArray[np.bool_]) -> Array:
-    """:func:`canonical_lambda` of μ = −z² (z = s/ω_ref), with one square root instead of two.
+def canonical_lambda_of(z: Array) -> Array:
+    """:func:`canonical_lambda` of μ = −z² (z = s/ω_ref = x + iy), with one square root
+    instead of two: ``λ = √(|y| + i|x|)``.
 
-    ``flip`` is :func:`canonical_lambda`'s (the sign bit of Im μ). After it, ``√μ = ±i z``
-    exactly (a swap of parts and a sign, no rounding): the one of the two in the closed first
-    quadrant, so that λ = √(±i z) is in the sector 0 ≤ arg λ ≤ π/4. The choice goes by the
-    sign bit of Re z (a −0 counts as negative) and s, conj(s) still meet at the same λ. For
-    |λ| > 1.5 only (the product forms' range): |z| must stay well inside 1e-150 … 1e150.
+    Why: :func:`canonical_lambda` conjugates μ where Im μ = −2xy < 0 (its ``flip``), and then
+    ``√μ = ±i z`` exactly, the one of the two in the closed first quadrant. Both cases give
+    ``q = |y| + i|x|`` (Im μ ≥ 0 means xy ≤ 0), so λ = √q is in the sector 0 ≤ arg λ ≤ π/4
+    and depends on neither the flip nor the signs of x and y: s, conj(s) and −s meet at the
+    same λ bit for bit. For |λ| > 1.5 only (the product forms' range): |z| must stay well
+    inside 1e-150 … 1e150.
     """
-    zf = np.where(flip, z.conj(), z)
-    pos = ~np.signbit(zf.real)
-    a = np.where(pos, -zf.imag, zf.imag)  # q = a + ib, a ≥ 0 and b ≥ 0
-    b = np.where(pos, zf.real, -zf.real)
+    a, b = np.abs(z.imag), np.abs(z.real)  # q = a + ib, a ≥ 0 and b ≥ 0
     # √q in real arithmetic (numpy's complex sqrt costs twice as much): with q in the first
     # quadrant, Re √q = √((|q| + a)/2) has no cancellation and Im √q = b/(2 Re √q);
-    # |q| = |z|² stays far from overflow and underflow where this is used (1.5 < |λ| < 1e30)
-    lam = np.empty(zf.shape, dtype=complex)
-    re = np.sqrt(0.5 * (np.sqrt(a * a + b * b) + a))
+    # |q| = |z|² stays far from overflow and underflow where this is used (1.5 < |λ| < 1e30).
+    # In place: at a chunk of points each temporary is an allocation.
+    re = a * a
+    re += b * b
+    np.sqrt(re, out=re)
+    re += a
+    re *= 0.5
+    np.sqrt(re, out=re)
+    lam = np.empty(z.shape, dtype=complex)
     lam.real = re
-    lam.imag = np.divide(b, 2.0 * re, out=np.zeros(re.shape), where=re > 0)  # q = 0: λ = 0
+    re *= 2.0
+    if re.size and re.min() > 0:
+        np.divide(b, re, out=lam.imag)
+    else:  # q = 0: λ = 0
+        lam.imag = np.divide(b, re, out=np.zeros(re.shape), where=re > 0)
     return lam
 
 
@@ -254,7 +263,7 @@ def _tip_series_lists(dims: tuple[float, float, float, float]) -> tuple[list[flo
 def powers(mu: NDArray[Any], n: int) -> NDArray[Any]:
     """``μ⁰ … μⁿ⁻¹`` as rows, shape (n, μ.size); float or complex as μ is."""
     flat = np.asarray(mu)
-    flat = flat.astype(complex if np.iscomplexobj(flat) else float).reshape(-1)
+    flat = flat.astype(complex if np.iscomplexobj(flat) else float, copy=False).reshape(-1)
     pw = np.empty((n, flat.size), dtype=flat.dtype)
     pw[0] = 1.0
     if n > 1:
@@ -364,6 +373,75 @@ def characteristic_complex(
     t = (4.0 * E * F, shc + chs_, shc - chs_, chs * cs, shs * ss)
     dims = (rhat, mhat, jhat, hhat)
     return _dc_real(lam, t, *dims), _df_real(lam, t, *dims)
+
+
+def hub_ratio_complex(lam: Array, rhat: float, mhat: float, jhat: float, hhat: float) -> Any:
+    """``(Δ_c, Δ_f)`` times ``4 e^{−λ} e^{iλ}`` for λ in the canonical sector, lean: the fast
+    path of θ/u at complex s.
+
+    :func:`characteristic_complex`'s terms and coefficients (tested equal to it within
+    rounding), evaluated in place with the shared products formed once, and Δ_f summed by
+    Horner's rule in λ⁴ over the three groups of its terms:
+
+        Δ_c = e₁ + ch·c + ĵm̂λ⁴(e₁ − ch·c) + m̂λ·minus − ĵλ³·plus
+        Δ_f = G₀ + λ⁴(G₁ + λ⁴G₂),  G₀ = λ·minus − pλ³·plus − zλ²·sh·s,
+        G₁ = −ĥe₁ − k₄ch·c − qλ·minus + w₇λ³·plus + z₆λ²·sh·s,  G₂ = k₈ch·c − ĥĵm̂e₁
+
+    (the constants as in :func:`_df_real`). At a chunk of points every temporary is an
+    allocation, and ~40 of them cost as much as the two complex exponentials; here there are
+    eleven. :mod:`flexhub.exact.compiled` repeats these operations in this order.
+    """
+    r, m, j, h = rhat, mhat, jhat, hhat
+    p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
+    k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
+    E = np.negative(lam)
+    np.exp(E, out=E)
+    F = lam * 1j
+    np.exp(F, out=F)
+    e1 = E * F
+    e1 *= 4.0
+    np.multiply(E, E, out=E)
+    np.multiply(F, F, out=F)
+    chs = 1.0 + E
+    shs = np.subtract(1.0, E, out=E)
+    cs = 1.0 + F
+    ss = np.subtract(1.0, F, out=F)
+    ss *= 1j
+    plus = shs * cs
+    t = chs * ss
+    minus = plus - t
+    plus += t
+    chc = np.multiply(chs, cs, out=cs)
+    shss = np.multiply(shs, ss, out=ss)
+    u = lam * lam
+    u2 = u * u
+    a1 = np.multiply(lam, minus, out=minus)  # λ·minus
+    np.multiply(u, lam, out=chs)
+    b1 = np.multiply(chs, plus, out=plus)  # λ³·plus
+    c1 = np.multiply(u, shss, out=shss)  # λ²·sh·s
+    dc = np.subtract(e1, chc, out=u)
+    dc *= u2
+    dc *= j * m
+    dc += e1
+    dc += chc
+    np.multiply(a1, m, out=t)
+    dc += t
+    np.multiply(b1, j, out=t)
+    dc -= t
+    df = np.multiply(chc, k8, out=chs)
+    np.multiply(e1, h * j * m, out=t)
+    df -= t
+    df *= u2
+    for term, k in ((e1, -h), (chc, -k4), (a1, -q), (b1, w7), (c1, z6)):
+        np.multiply(term, k, out=t)
+        df += t
+    df *= u2
+    df += a1
+    np.multiply(b1, -p, out=t)
+    df += t
+    np.multiply(c1, -z, out=t)
+    df += t
+    return dc, df
 
 
 def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:

@@ -78,9 +78,9 @@ from .functions import (
     SMALL_LAMBDA,
     canonical_lambda,
     canonical_lambda_of,
-    characteristic_complex,
     characteristic_scaled,
     horner_pair,
+    hub_ratio_complex,
     hub_ratio_real,
     krylov,
     krylov_with_h,
@@ -102,6 +102,10 @@ _HUGE_Z = 1e60  # |s|/ω_ref above which |λ| > 1e30
 # j-omega at 16384 against 8192: 1.83x against 2.02x its floor.
 _CHUNK = 16384
 _CHUNK_COMPLEX = 8192
+# θ/u off the axis: its in-place formula (functions.hub_ratio_complex) has few temporaries,
+# and the ~60 numpy calls a chunk weigh less on more points. Side by side on 1e6 points at
+# complex s: 1.47-1.55x its floor at 16384 against 1.61-1.65x at 8192.
+_CHUNK_HUB = 16384
 #: Most states of a dense state-space model (A is n² doubles).
 MAX_STATES = 4000
 
@@ -110,13 +114,15 @@ class DampedSystemWarning(UserWarning):
     """An undamped quantity (natural frequencies) was asked of a damped system."""
 
 
-def _safe_ratio(num: Array, den: Array) -> Array:
-    """``num/den``, complex infinity where ``den`` is 0 (one division where it never is)."""
+def _safe_ratio(num: Array, den: Array, out: Array | None = None) -> Array:
+    """``num/den``, complex infinity where ``den`` is 0 (one division where it never is),
+    into ``out`` if given."""
     zero = den == 0
     if not zero.any():
-        out: Array = num / den
-        return out
-    out = np.full(np.broadcast_shapes(num.shape, den.shape), complex(np.inf, 0.0))
+        return np.divide(num, den, out=out)
+    if out is None:
+        out = np.empty(np.broadcast_shapes(num.shape, den.shape), dtype=complex)
+    out[...] = complex(np.inf, 0.0)
     np.divide(num, den, out=out, where=~zero)
     return out
 
@@ -221,12 +227,20 @@ class ExactModel(Model):
         sa = check_s(s)
         flat = sa.reshape(-1)
         out = np.empty(flat.shape, dtype=complex)
-        step = self._hub_angle_flat if self._damping is None else self._hub_angle_damped
         # Work in cache-sized chunks: the formula has ~40 temporaries, and at 1e6 points
         # allocating them (not the arithmetic) would dominate. On s = jω they are real.
-        size = _CHUNK if self._damping is None and not flat.real.any() else _CHUNK_COMPLEX
-        for i in range(0, flat.size, size):
-            out[i : i + size] = step(flat[i : i + size])
+        if self._damping is None:
+            # all on s = jω: known for every chunk; else each chunk finds out
+            on: bool | None = True if not flat.real.any() else None
+            size = _CHUNK if on else _CHUNK_HUB
+            for i in range(0, flat.size, size):
+                part = out[i : i + size]
+                g = self._hub_angle_flat(flat[i : i + size], on, part)
+                if g is not part:
+                    part[...] = g
+        else:
+            for i in range(0, flat.size, _CHUNK_COMPLEX):
+                out[i : i + _CHUNK_COMPLEX] = self._hub_angle_damped(flat[i : i + _CHUNK_COMPLEX])
         if self._n > 1:
             out = _scaled(out, 1.0 / self._n)
         return out.reshape(sa.shape)
@@ -249,38 +263,77 @@ class ExactModel(Model):
             g[huge] = real_scale(inverse_square(sa[huge]), 1.0 / one.hub_inertia)
         return np.where(np.isinf(g), g, np.where(sa.imag == 0, g.real + 0j, g))
 
-    def _hub_angle_flat(self, sa: Array) -> NDArray[Any]:
+    def _hub_angle_flat(
+        self, sa: Array, on_axis: bool | None = None, out: Array | None = None
+    ) -> NDArray[Any]:
         """θ̄/ū at one chunk of points: real where they are all on s = jω (the caller's
-        complex output takes it), complex otherwise."""
-        scale = self._L / self._EI
-        if not sa.real.any():
-            # all on s = jω (the common FRF case): real arithmetic, no complex masks
-            w = np.abs(sa.imag)
-            with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
-                lam = np.sqrt(w / self._wref)
-            if lam.max() <= 1e30 and w.min() > 0:
-                if compiled.wanted():  # both branches in one compiled pass
-                    c = tip_series(self._dims)
-                    J = self._one.total_inertia
-                    return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
-                # real results: the caller's complex output takes them (imaginary part 0)
-                if lam.min() > SMALL_LAMBDA:
-                    return self._hub_angle_axis(lam)
-                small = lam <= SMALL_LAMBDA
-                k = np.flatnonzero(small)
-                if k.size == lam.size:
-                    return self._hub_angle_axis_series(w)
-                r = np.empty(lam.shape)
-                a, b = int(k[0]), int(k[-1]) + 1
-                if b - a == k.size and (a == 0 or b == lam.size):
-                    # the series range is one end of the points (a sorted grid): slices
-                    r[a:b] = self._hub_angle_axis_series(w[a:b])
-                    rest = slice(b, None) if a == 0 else slice(0, a)
-                    r[rest] = self._hub_angle_axis(lam[rest])
-                    return r
-                r[small] = self._hub_angle_axis_series(w[small])
-                r[~small] = self._hub_angle_axis(lam[~small])
+        complex output takes it), complex otherwise. ``on_axis``: whether all are on
+        s = jω, if the caller knows; else the off-axis fast path is tried first, which
+        writes into ``out`` (if given)."""
+        if on_axis is None:
+            g = self._hub_angle_off_axes(sa, out)
+            if g is not None:
+                return g
+            on_axis = not sa.real.any()
+        if on_axis:
+            r = self._hub_angle_on_axis(sa)
+            if r is not None:
                 return r
+        return self._hub_angle_general(sa)
+
+    def _hub_angle_on_axis(self, sa: Array) -> NDArray[Any] | None:
+        """All points on s = jω (the common FRF case): real arithmetic, no complex masks.
+        None where a point is s = 0 or beyond λ = 1e30 (the general path takes them)."""
+        scale = self._L / self._EI
+        w = np.abs(sa.imag)
+        with np.errstate(over="ignore"):  # |s| near 1e308, ω_ref < 1: λ > 1e30, below
+            lam = np.sqrt(w / self._wref)
+        if lam.max() <= 1e30 and w.min() > 0:
+            if compiled.wanted():  # both branches in one compiled pass
+                c = tip_series(self._dims)
+                J = self._one.total_inertia
+                return compiled.hub_angle_jw(w, lam, self._dims, scale, self._wref, c, J)
+            # real results: the caller's complex output takes them (imaginary part 0)
+            if lam.min() > SMALL_LAMBDA:
+                return self._hub_angle_axis(lam)
+            small = lam <= SMALL_LAMBDA
+            k = np.flatnonzero(small)
+            if k.size == lam.size:
+                return self._hub_angle_axis_series(w)
+            r = np.empty(lam.shape)
+            a, b = int(k[0]), int(k[-1]) + 1
+            if b - a == k.size and (a == 0 or b == lam.size):
+                # the series range is one end of the points (a sorted grid): slices
+                r[a:b] = self._hub_angle_axis_series(w[a:b])
+                rest = slice(b, None) if a == 0 else slice(0, a)
+                r[rest] = self._hub_angle_axis(lam[rest])
+                return r
+            r[small] = self._hub_angle_axis_series(w[small])
+            r[~small] = self._hub_angle_axis(lam[~small])
+            return r
+        return None
+
+    def _hub_angle_off_axes(self, sa: Array, out: Array | None = None) -> Array | None:
+        """The common case at complex s, decided on a few numbers: one regime for the whole
+        chunk, no λ beyond 1e30, no point on an axis. None otherwise."""
+        # z = s·(1/ω_ref) by a plain complex multiply is real_scale's z wherever both parts
+        # of the product are nonzero (it differs only in inf·0 and the sign of an
+        # underflowed zero), which Im μ = −2 Re z Im z ≠ 0 shows.
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            z = sa * (1.0 / self._wref)
+            mu = np.multiply(z, z)
+            np.multiply(mu, -1.0, out=mu)  # numpy's complex negative is 4× slower
+            amu = np.abs(mu)
+        lo, hi = amu.min(), amu.max()  # NaN (from inf·0) fails the test below
+        if hi < 1e100 and mu.imag.all():  # |z| < 1e50; off the axes (the answer not real)
+            if hi <= SMALL_LAMBDA**4:
+                return self._hub_series(mu, sa, tiny=bool(lo < 1e-200), out=out)
+            if lo > SMALL_LAMBDA**4:
+                return self._hub_products(z, mu, out)
+        return None
+
+    def _hub_angle_general(self, sa: Array) -> Array:
+        """Any chunk: the points sorted into the regimes (series, axis, products, huge)."""
         z, huge = self._z_huge(sa)
         mu = -(z * z)
         amu = np.abs(mu)
@@ -303,26 +356,32 @@ class ExactModel(Model):
             out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
         return _real_on_axes(out, sa)
 
-    def _hub_series(self, m: Array, s: Array) -> Array:
-        """θ̄/ū for |λ| ≤ 1.5 at complex s: det/(μ Den′) from the Taylor polynomials in μ."""
+    def _hub_series(self, m: Array, s: Array, tiny: bool = True, out: Array | None = None) -> Array:
+        """θ̄/ū for |λ| ≤ 1.5 at complex s: det/(μ Den′) from the Taylor polynomials in μ,
+        into ``out`` if given. ``tiny=False`` says that no |μ| is below 1e-200 (the caller
+        has looked)."""
         c = tip_series(self._dims)
         det, den = real_matmul(c, powers(m, c.shape[1]))
-        tiny = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
         with np.errstate(over="ignore", invalid="ignore"):  # replaced where tiny
-            ratio = _safe_ratio((self._L / self._EI) * det, m * den)
-        if tiny.any():
-            ratio[tiny] = real_scale(inverse_square(s[tiny]), 1.0 / self._one.total_inertia)
+            det *= self._L / self._EI
+            den *= m
+            ratio = _safe_ratio(det, den, out)
+        if tiny:
+            small = np.abs(m) < 1e-200  # the rigid double pole alone, to 1e-200
+            if small.any():
+                ratio[small] = real_scale(inverse_square(s[small]), 1.0 / self._one.total_inertia)
         return ratio
 
-    def _hub_products(self, z: Array, mu: Array) -> Array:
-        """θ̄/ū for |λ| > 1.5 at complex s: the scaled product forms at the canonical λ."""
+    def _hub_products(self, z: Array, mu: Array, out: Array | None = None) -> Array:
+        """θ̄/ū for |λ| > 1.5 at complex s: the scaled product forms at the canonical λ,
+        evaluated at conj(μ) and conjugated where Im μ < 0 (:func:`canonical_lambda`); into
+        ``out`` if given."""
         flip = np.signbit(mu.imag)  # as canonical_lambda decides
-        if compiled.wanted():
-            return compiled.hub_angle_products(z, flip, self._dims, self._L / self._EI)
-        lam = canonical_lambda_of(z, flip)
-        dc, df = characteristic_complex(lam, *self._dims)
-        g = _safe_ratio((self._L / self._EI) * dc, df)
-        return np.where(flip, g.conj(), g)
+        dc, df = hub_ratio_complex(canonical_lambda_of(z), *self._dims)
+        dc *= self._L / self._EI
+        g = _safe_ratio(dc, df, out)
+        np.negative(g.imag, out=g.imag, where=flip)
+        return g
 
     def characteristic(self, s: ArrayLike) -> tuple[Array, Array, Array]:
         """The clamped- and free-hub characteristic functions at complex ``s``, scaled.
