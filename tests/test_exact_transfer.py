@@ -111,20 +111,23 @@ def test_hub_angle_on_the_axis_matches_mpmath(case):
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_tip_series_polynomials_give_the_mpmath_hub_angle(name):
     # θ̄/ū = (L/EI) det/(μ Den′) from the Taylor coefficients alone, against the mpmath BVP,
-    # over the series range |λ| ≤ 1.5: on s = jω, on the real axis and off both
+    # over the series range |λ| ≤ 1.5 (its edge included, where the terms the table drops
+    # weigh most): on s = jω, on the real axis and off both. The table keeps 7-8 of its 10
+    # terms; to rounding (up to 8e-16 seen), where two terms fewer would cost up to 5e-12
     from flexhub.exact import functions
 
     system = SYSTEMS[name]
     c = functions.tip_series(system.dimensionless)
+    assert c.shape[0] == 2 and 2 <= c.shape[1] <= 10
     wr, scale = system.frequency_scale, system.length / system.bending_stiffness
-    for lam in (0.3, 0.9, 1.1, 1.45):
+    for lam in (0.3, 0.9, 1.1, 1.45, 1.5):
         for ang in (np.pi / 2, 0.0, 0.7, 2.2):
             s = wr * lam**2 * np.exp(1j * ang)
             mu = np.array([-((s / wr) ** 2)])
             det, den = functions.real_matmul(c, functions.powers(mu, c.shape[1]))
             got = scale * det[0] / (mu[0] * den[0])
             want = reference(system, s)["theta"]
-            assert abs(got - want) <= 1e-12 * abs(want), (name, lam, ang)
+            assert abs(got - want) <= 4e-15 * abs(want), (name, lam, ang)
 
 
 @pytest.mark.parametrize("key", ["deflection", "slope", "moment"])

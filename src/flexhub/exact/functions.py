@@ -237,18 +237,31 @@ class _Series:
 
 @functools.lru_cache(maxsize=64)
 def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
-    """Taylor coefficients in μ of :func:`small_tip`'s det and Den′, shape (2, 10).
+    """Taylor coefficients in μ of :func:`small_tip`'s det and Den′, shape (2, n), n ≤ 10.
 
     Remembered per system (the array is read-only).
 
     The same formulas as :func:`small_tip`, applied to the power series of f_0 … f_3 (exact
     to degree 9, where the next term is below 1e-35 of the first at |μ| ≤ 1.5⁴). With them
     θ̄/ū on the series range is a ratio of two polynomials in μ: one table of powers and a
-    (2 × 10) matrix product a point instead of the four Krylov series and the 2×2 algebra.
+    (2 × n) matrix product a point instead of the four Krylov series and the 2×2 algebra.
+
+    Trimmed to the terms that count on the series range: the terms dropped sum, at
+    |μ| ≤ 1.5⁴, to below 2⁻⁶⁴ of the sum of the magnitudes of all of them, which is under
+    1/2000 of the rounding a sum of those terms has in any case (8 terms for the paper's
+    system, where the last two are below 1e-22 of the first).
     """
     f0, f1, f2, f3 = (_Series(_COEF[j]) for j in range(4))
     det, _, _, den = _tip(f0, f1, f2, f3, _Series([0.0, 1.0]), dims)
     out = np.array([det.c, den.c])
+    mags = np.abs(out) * (SMALL_LAMBDA**4 * (1 + 1e-12)) ** np.arange(out.shape[1])
+    tail = np.cumsum(mags[:, ::-1], axis=1)[:, ::-1]  # tail[:, k]: the terms k, k+1, … summed
+    keep = [
+        k
+        for k in range(1, out.shape[1] + 1)
+        if k == out.shape[1] or np.all(tail[:, k] <= 2.0**-64 * tail[:, 0])
+    ]
+    out = np.ascontiguousarray(out[:, : keep[0]])
     out.setflags(write=False)
     return out
 
