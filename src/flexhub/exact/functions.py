@@ -129,7 +129,7 @@ def canonical_lambda(mu: Array) -> tuple[Array, NDArray[np.bool_]]:
     return np.sqrt(np.sqrt(np.where(flip, mu.conj(), mu))), flip
 
 
-def canonical_lambda_of(z: Array) -> Array:
+def canonical_lambda_of(z: Array, az: NDArray[np.float64] | None = None) -> Array:
     """:func:`canonical_lambda` of μ = −z² (z = s/ω_ref = x + iy), with one square root
     instead of two: ``λ = √(|y| + i|x|)``.
 
@@ -137,18 +137,15 @@ def canonical_lambda_of(z: Array) -> Array:
     ``√μ = ±i z`` exactly, the one of the two in the closed first quadrant. Both cases give
     ``q = |y| + i|x|`` (Im μ ≥ 0 means xy ≤ 0), so λ = √q is in the sector 0 ≤ arg λ ≤ π/4
     and depends on neither the flip nor the signs of x and y: s, conj(s) and −s meet at the
-    same λ bit for bit. For |λ| > 1.5 only (the product forms' range): |z| must stay well
-    inside 1e-150 … 1e150.
+    same λ bit for bit. ``az``: |z| (``np.abs(z)``), if the caller has it.
     """
     a, b = np.abs(z.imag), np.abs(z.real)  # q = a + ib, a ≥ 0 and b ≥ 0
     # √q in real arithmetic (numpy's complex sqrt costs twice as much): with q in the first
-    # quadrant, Re √q = √((|q| + a)/2) has no cancellation and Im √q = b/(2 Re √q);
-    # |q| = |z|² stays far from overflow and underflow where this is used (1.5 < |λ| < 1e30).
-    # In place: at a chunk of points each temporary is an allocation.
-    re = a * a
-    re += b * b
-    np.sqrt(re, out=re)
-    re += a
+    # quadrant, Re √q = √((|q| + a)/2) has no cancellation and Im √q = b/(2 Re √q), where
+    # |q| = |z|. In place: at a chunk of points each temporary is an allocation.
+    re = np.abs(z) if az is None else az + a
+    if az is None:
+        re += a
     re *= 0.5
     np.sqrt(re, out=re)
     lam = np.empty(z.shape, dtype=complex)

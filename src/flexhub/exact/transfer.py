@@ -318,40 +318,43 @@ class ExactModel(Model):
         chunk, no λ beyond 1e30, no point on an axis. None otherwise."""
         # z = s·(1/ω_ref) by a plain complex multiply is real_scale's z wherever both parts
         # of the product are nonzero (it differs only in inf·0 and the sign of an
-        # underflowed zero), which Im μ = −2 Re z Im z ≠ 0 shows.
+        # underflowed zero), which Re z · Im z ≠ 0 shows. |z| = |λ|² sorts the regimes.
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
             z = sa * (1.0 / self._wref)
+            az = np.abs(z)
+            lo, hi = az.min(), az.max()
+            if not hi < 1e50:  # NaN (from inf·0), or λ beyond 1e25: the general path
+                return None
+            xy = z.real * z.imag  # −Im μ / 2
+        if not xy.all():  # a point on an axis (the answer real there), or xy underflowed
+            return None
+        if hi <= SMALL_LAMBDA**2:
             mu = np.multiply(z, z)
             np.multiply(mu, -1.0, out=mu)  # numpy's complex negative is 4× slower
-            amu = np.abs(mu)
-        lo, hi = amu.min(), amu.max()  # NaN (from inf·0) fails the test below
-        if hi < 1e100 and mu.imag.all():  # |z| < 1e50; off the axes (the answer not real)
-            if hi <= SMALL_LAMBDA**4:
-                return self._hub_series(mu, sa, tiny=bool(lo < 1e-200), out=out)
-            if lo > SMALL_LAMBDA**4:
-                return self._hub_products(z, mu, out)
+            return self._hub_series(mu, sa, tiny=bool(lo < 1e-100), out=out)
+        if lo > SMALL_LAMBDA**2:
+            return self._hub_products(z, xy > 0, az, out)  # signbit(Im μ): xy > 0
         return None
 
     def _hub_angle_general(self, sa: Array) -> Array:
         """Any chunk: the points sorted into the regimes (series, axis, products, huge)."""
         z, huge = self._z_huge(sa)
         mu = -(z * z)
-        amu = np.abs(mu)
         out = np.empty(sa.shape, dtype=complex)
-        small = (amu <= SMALL_LAMBDA**4) & ~huge  # huge points carry μ = 0
+        small = (np.abs(z) <= SMALL_LAMBDA**2) & ~huge  # huge points carry z = 0
         large = ~(small | huge)
         axis = large & (sa.real == 0)
         large &= ~axis
         if small.all():  # one regime for the whole block (most blocks): no gather, no scatter
             return _real_on_axes(self._hub_series(mu, sa), sa)
         if large.all():
-            return _real_on_axes(self._hub_products(z, mu), sa)
+            return _real_on_axes(self._hub_products(z, np.signbit(mu.imag)), sa)
         if small.any():
             out[small] = self._hub_series(mu[small], sa[small])
         if axis.any():
             out[axis] = self._hub_angle_axis(np.sqrt(np.abs(sa[axis].imag) / self._wref))
         if large.any():
-            out[large] = self._hub_products(z[large], mu[large])
+            out[large] = self._hub_products(z[large], np.signbit(mu[large].imag))
         if huge.any():
             out[huge] = inverse_square(sa[huge]) / self.system.hub_inertia
         return _real_on_axes(out, sa)
@@ -372,12 +375,17 @@ class ExactModel(Model):
                 ratio[small] = real_scale(inverse_square(s[small]), 1.0 / self._one.total_inertia)
         return ratio
 
-    def _hub_products(self, z: Array, mu: Array, out: Array | None = None) -> Array:
+    def _hub_products(
+        self,
+        z: Array,
+        flip: NDArray[np.bool_],
+        az: NDArray[np.float64] | None = None,
+        out: Array | None = None,
+    ) -> Array:
         """θ̄/ū for |λ| > 1.5 at complex s: the scaled product forms at the canonical λ,
-        evaluated at conj(μ) and conjugated where Im μ < 0 (:func:`canonical_lambda`); into
-        ``out`` if given."""
-        flip = np.signbit(mu.imag)  # as canonical_lambda decides
-        dc, df = hub_ratio_complex(canonical_lambda_of(z), *self._dims)
+        evaluated at conj(μ) and conjugated where ``flip`` (Im μ < 0, as
+        :func:`canonical_lambda` decides); ``az`` is |z| if known; into ``out`` if given."""
+        dc, df = hub_ratio_complex(canonical_lambda_of(z, az), *self._dims)
         dc *= self._L / self._EI
         g = _safe_ratio(dc, df, out)
         np.negative(g.imag, out=g.imag, where=flip)
