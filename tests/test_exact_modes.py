@@ -299,9 +299,17 @@ def test_characteristic_slope_is_the_derivative(system, hub):
     dims = system.dimensionless
     # five points of the series branch (its array path) and, in the second set, two (the
     # Python floats a Newton step with a few low roots takes)
+    from flexhub.exact import functions
+
     every = np.array([0.2, 0.7, 0.95, 1.2, 1.45, 1.56, 2.3, 7.9, 31.0, 140.0])
-    for lam in (every, every[[1, 4, 6, 9]]):
-        f, d = characteristic_one_slope(lam, dims, hub)
+    table = functions._SLOPE_TABLE_POINTS
+    # both routes above λ = 1.5: the polynomial table (few points) and the regrouped forms
+    for lam, points in ((every, table), (every[[1, 4, 6, 9]], table), (every, 0)):
+        functions._SLOPE_TABLE_POINTS = points
+        try:
+            f, d = characteristic_one_slope(lam, dims, hub)
+        finally:
+            functions._SLOPE_TABLE_POINTS = table
         ref = characteristic_one(lam, dims, hub)
         # on the series branch the two may sum different series (the Taylor polynomial of
         # tip_series, the Krylov 2x2 algebra): rounding of the size of the function there
@@ -380,3 +388,22 @@ def test_newton_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
     got = newton_brackets(lambda x: fd(x, 0.01), lo, up, vals, max_steps=3)
     assert np.all(np.abs(got - root) <= 8 * np.abs(np.spacing(root))), got - root
     assert finished == [3]  # all three were still open after three steps
+
+
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_count_at_one_point_on_python_floats_is_the_array_count(hub):
+    # the count at the top of a root search, on Python floats, against the array count, at
+    # random λ and one part in 1e9 either side of the roots (where the signs turn)
+    from flexhub.exact import modes
+
+    rng = np.random.default_rng(5)
+    for system in SYSTEMS.values():
+        dims = system.dimensionless
+        roots = modes.natural_lambdas(dims, 200, hub)
+        lam = np.concatenate(
+            [rng.uniform(0.01, 50.0, 100), rng.uniform(50.0, 1e5, 100), roots * (1 - 1e-9)]
+        )
+        lam = np.concatenate([lam, roots * (1 + 1e-9)])
+        got = [modes.count_below_one(dims, float(x), hub) for x in lam]
+        np.testing.assert_array_equal(got, modes.count_below(dims, lam, hub))
+        assert got[-200:] == list(range(1, 201))  # just above root k: k below

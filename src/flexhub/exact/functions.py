@@ -468,19 +468,29 @@ def clamped_clamped_count(lam: NDArray[np.float64]) -> NDArray[np.int64]:
     return i - (1 - parity * sgn) // 2
 
 
-def _real_terms(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+def _real_terms(
+    lam: NDArray[np.float64], out: NDArray[np.float64] | None = None
+) -> tuple[NDArray[np.float64], ...]:
     """``2e^{−λ}`` and the scaled products ``sh·c ± ch·s``, ``ch·c``, ``sh·s`` (times 2e^{−λ}).
 
     Written in place where it can be: at a chunk of points each temporary is an allocation,
     and those (not the arithmetic) would cost as much as the three transcendental calls.
+    Into the rows of ``out`` (shape (5, λ.size)) if given.
     """
-    e1 = np.negative(lam)
+    if out is None:
+        e1 = np.negative(lam)
+        c, s = np.cos(lam), np.sin(lam)
+        chs = np.empty(lam.shape)
+    else:
+        e1, c, s, chs, shs = out
+        np.negative(lam, out=e1)
+        np.cos(lam, out=c)
+        np.sin(lam, out=s)
     np.exp(e1, out=e1)
-    chs = e1 * e1
-    shs = np.subtract(1.0, chs)
+    np.multiply(e1, e1, out=chs)
+    shs = np.subtract(1.0, chs, out=None if out is None else out[4])
     chs += 1.0
     e1 *= 2.0
-    c, s = np.cos(lam), np.sin(lam)
     shc = shs * c
     chs_ = chs * s
     np.multiply(chs, c, out=chs)  # ch·c
@@ -575,6 +585,84 @@ def characteristic_one_slope(
     of :func:`tip_series` in μ = λ⁴ and ``d/dλ = 4λ³ d/dμ``. ``dims``: one system (floats).
     """
     lam = np.asarray(lam, dtype=float)
+    if lam.size <= _SLOPE_TABLE_POINTS:
+        # f and f′ as Σ cᵢ(λ) Tᵢ, the ten polynomials cᵢ from one table (_slope_table) and
+        # one matrix product on the powers of λ: ~30 numpy calls where the forms below take
+        # ~80, which is what a Newton step on a few hundred roots costs
+        A = _slope_table(dims if type(dims) is tuple else tuple(dims), hub)
+        terms = np.empty((5, lam.size))
+        _real_terms(lam, terms)
+        c = (A @ powers(lam, A.shape[1])).reshape(2, 5, lam.size)
+        c *= terms
+        f, d = c.sum(axis=1)
+    else:
+        f, d = _slope_forms(lam, dims, hub)
+    small = lam <= SMALL_LAMBDA
+    if small.any():
+        key = dims if type(dims) is tuple else tuple(dims)  # floats, as the contract says
+        cl = _tip_series_lists(key)[0 if hub == "clamped" else 1]
+        idx = np.flatnonzero(small)
+        if idx.size <= 4:  # the one or two low roots a Newton step carries: Python floats
+            for i, x in zip(idx.tolist(), lam[idx].tolist(), strict=True):
+                mu = (x * x) * (x * x)
+                p, dp = cl[-1], 0.0
+                for ck in cl[-2::-1]:
+                    dp = dp * mu + p
+                    p = p * mu + ck
+                f[i] = -2.0 * p
+                d[i] = -8.0 * (x * x * x) * dp
+            return f, d
+        cf = np.asarray(cl)
+        k = np.arange(1, cf.size)
+        x = lam[small]
+        mu = (x * x) * (x * x)
+        f[small] = -2.0 * np.polynomial.polynomial.polyval(mu, cf)
+        d[small] = -8.0 * (x * x * x) * np.polynomial.polynomial.polyval(mu, k * cf[1:])
+    return f, d
+
+
+#: Points up to which :func:`characteristic_one_slope` sums its polynomials from the table
+#: (fewer numpy calls); above, the regrouped forms (fewer passes over memory). Side by side:
+#: 100 points 59 → 29 us, 1000 points 121 → 82 us; at 1e4 the table costs 1.5-2.5x more.
+_SLOPE_TABLE_POINTS = 2048
+
+
+@functools.lru_cache(maxsize=64)
+def _slope_table(dims: tuple[float, float, float, float], hub: str) -> NDArray[np.float64]:
+    """Coefficients (rows; columns λ⁰, λ¹, …) of the polynomials cᵢ with f = Σ cᵢ Tᵢ (rows
+    0–4) and f′ = Σ cᵢ Tᵢ (rows 5–9), Tᵢ the scaled terms of :func:`_real_terms`.
+
+    f's are those of :func:`_df_real` (free) or :func:`_dc_real` (clamped). For f′: each
+    Tᵢ is 2e^{−λ} times an unscaled term whose derivative is again a term,
+    ``(sh c + ch s)′ = 2 ch c``, ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s``,
+    ``(sh s)′ = sh c + ch s`` (and 1′ = 0), and 2e^{−λ} gives −f: so f′'s polynomials are
+    −cᵢ + cᵢ′ plus those the derivative moves in. Remembered per system (read-only).
+    """
+    r, m, j, h = dims
+    if hub == "free":
+        p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
+        k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
+        terms = [{4: -h, 8: -h * j * m}, {3: -p, 7: w7}, {1: 1.0, 5: -q}, {4: -k4, 8: k8}]
+        terms.append({2: -z, 6: z6})
+    else:
+        terms = [{0: 1.0, 4: j * m}, {3: -j}, {1: m}, {0: 1.0, 4: -j * m}, {}]
+    deg = 9
+    e1, plus, minus, chc, shss = (np.array([c.get(k, 0.0) for k in range(deg)]) for c in terms)
+    f = [e1, plus, minus, chc, shss]
+    der = [np.append(np.polynomial.polynomial.polyder(c), 0.0) - c for c in f]
+    der[1] = der[1] + shss  # (sh s)′ = plus
+    der[2] = der[2] + chc  # (ch c)′ = minus
+    der[3] = der[3] + 2.0 * plus  # plus′ = 2 ch c
+    der[4] = der[4] - 2.0 * minus  # minus′ = −2 sh s
+    out = np.array(f + der)
+    out.setflags(write=False)
+    return out
+
+
+def _slope_forms(
+    lam: NDArray[np.float64], dims: tuple[float, float, float, float], hub: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """f, f′ of :func:`characteristic_one_slope` above λ = 1.5 from the regrouped forms."""
     r, m, j, h = dims
     t = _real_terms(lam)
     e1, plus, minus, chc, shss = t
@@ -605,26 +693,6 @@ def characteristic_one_slope(
             - (4.0 * jm + 2.0 * j) * l3 * chc
             - 2.0 * m * lam * shss
         )
-    small = lam <= SMALL_LAMBDA
-    if small.any():
-        cl = _tip_series_lists(tuple(float(v) for v in dims))[0 if hub == "clamped" else 1]
-        idx = np.flatnonzero(small)
-        if idx.size <= 4:  # the one or two low roots a Newton step carries: Python floats
-            for i, x in zip(idx.tolist(), lam[idx].tolist(), strict=True):
-                mu = (x * x) * (x * x)
-                p, dp = cl[-1], 0.0
-                for ck in cl[-2::-1]:
-                    dp = dp * mu + p
-                    p = p * mu + ck
-                f[i] = -2.0 * p
-                d[i] = -8.0 * (x * x * x) * dp
-            return f, d
-        c = np.asarray(cl)
-        k = np.arange(1, c.size)
-        x = lam[small]
-        mu = (x * x) * (x * x)
-        f[small] = -2.0 * np.polynomial.polynomial.polyval(mu, c)
-        d[small] = -8.0 * (x * x * x) * np.polynomial.polynomial.polyval(mu, k * c[1:])
     return f, d
 
 

@@ -24,6 +24,7 @@ is skipped or found twice, at any mode number: the scaled forms neither overflow
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,7 @@ from ..system import HubBeam
 from . import bvp
 from .functions import (
     SMALL_LAMBDA,
+    _coefficients,
     characteristic_one,
     characteristic_one_slope,
     characteristic_real,
@@ -60,6 +62,40 @@ def count_below(dims: Dims, lam: FArray, hub: Hub) -> NDArray[np.int64]:
     if hub == "free":
         jc = jc + (c["Df"] * c["Dc"] < 0).astype(np.int64) - 1
     return np.where(lam > 0, jc, 0)
+
+
+def count_below_one(dims: Dims, lam: float, hub: Hub) -> int:
+    """:func:`count_below` at one λ > 1.5 on Python floats: the count at the top of a root
+    search, ~10 us where the same formulas on a one-element array cost ~75.
+
+    The product forms of :func:`~flexhub.exact.functions.characteristic_real` (the
+    generated coefficients, summed in the same order) and the closed form of
+    :func:`~flexhub.exact.functions.clamped_clamped_count`, each with ``math``.
+    """
+    if not lam > SMALL_LAMBDA:
+        return int(count_below(dims, np.array([lam]), hub)[0])
+    r, m, j, h = (float(v) for v in dims)
+    e2 = math.exp(-2.0 * lam)
+    e1 = 2.0 * math.exp(-lam)
+    chs, shs = 1.0 + e2, 1.0 - e2
+    c, s = math.cos(lam), math.sin(lam)
+    dc, df = _coefficients(lam, r, m, j, h)
+    terms = (e1, shs * c, chs * s, chs * c, shs * s)
+    Dc = dc[0] * terms[0]
+    for a, t in zip(dc[1:4], terms[1:4], strict=True):
+        Dc = Dc + a * t
+    Df = df[0] * terms[0]
+    for a, t in zip(df[1:], terms[1:], strict=True):
+        Df = Df + a * t
+    Dcc = e1 - chs * c
+    P1 = chs * s + shs * c - m * lam * Dcc
+    i = math.floor(lam / math.pi)
+    dcc = 2.0 * math.exp(-lam) - (1.0 + math.exp(-2.0 * lam)) * c
+    j0 = i - (1 - (1 if i % 2 == 0 else -1) * (1 if dcc >= 0 else -1)) // 2
+    count = j0 + int(P1 * Dcc < 0) + int(Dc * P1 < 0)
+    if hub == "free":
+        count += int(Df * Dc < 0) - 1
+    return count
 
 
 #: Points a characteristic function is evaluated on at once: its ~30 temporaries of this
@@ -91,7 +127,7 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     :func:`_isolated_by_counting` counts every cell and splits those that hold several.
     """
     hi = (n + 2) * np.pi
-    while (top := int(count_below(dims, np.array([hi]), hub)[0])) < n:
+    while (top := count_below_one(dims, hi, hub)) < n:
         hi *= 1.5
     # cells of π/16 below 8π, where the low modes curve the most over a cell (their brackets
     # then close in fewer steps), and of _CELL above
