@@ -246,7 +246,7 @@ def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
     Trimmed to the terms that count on the series range: the terms dropped sum, at
     |μ| ≤ 1.5⁴, to below 2⁻⁶⁴ of the sum of the magnitudes of all of them, which is under
     1/2000 of the rounding a sum of those terms has in any case (8 terms for the paper's
-    system, where the last two are below 1e-22 of the first).
+    system, where the two dropped are below 1e-22 of the first).
     """
     f0, f1, f2, f3 = (_Series(_COEF[j]) for j in range(4))
     det, _, _, den = _tip(f0, f1, f2, f3, _Series([0.0, 1.0]), dims)
@@ -398,8 +398,8 @@ def hub_ratio_complex(lam: Array, rhat: float, mhat: float, jhat: float, hhat: f
         G₁ = −ĥe₁ − k₄ch·c − qλ·minus + w₇λ³·plus + z₆λ²·sh·s,  G₂ = k₈ch·c − ĥĵm̂e₁
 
     (the constants as in :func:`_df_real`). At a chunk of points every temporary is an
-    allocation, and ~40 of them cost as much as the two complex exponentials; here there are
-    eleven. :mod:`flexhub.exact.compiled` repeats these operations in this order.
+    allocation, and the ~40 of :func:`characteristic_complex` cost as much as the two complex
+    exponentials; here there are ten.
     """
     r, m, j, h = rhat, mhat, jhat, hhat
     p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r

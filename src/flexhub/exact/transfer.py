@@ -315,7 +315,8 @@ class ExactModel(Model):
 
     def _hub_angle_off_axes(self, sa: Array, out: Array | None = None) -> Array | None:
         """The common case at complex s, decided on a few numbers: one regime for the whole
-        chunk, no λ beyond 1e30, no point on an axis. None otherwise."""
+        chunk, no |λ| beyond 1e25, no point on an axis; into ``out`` if given. None
+        otherwise."""
         # z = s·(1/ω_ref) by a plain complex multiply is real_scale's z wherever both parts
         # of the product are nonzero (it differs only in inf·0 and the sign of an
         # underflowed zero), which Re z · Im z ≠ 0 shows. |z| = |λ|² sorts the regimes.
