@@ -350,12 +350,33 @@ def _characteristic_large(
 ) -> dict[str, NDArray[np.float64]]:
     e2 = np.exp(-2.0 * lam)
     e1 = 2.0 * np.exp(-lam)
-    chs, shs = 1.0 + e2, 1.0 - e2
     c, s = np.cos(lam), np.sin(lam)
-    # at one point (the count at the top of a root search) on a Python float: the ~40
-    # polynomial operations cost 4 us there against 70 us on a one-element array
+    # at one point on a Python float: the ~40 polynomial operations cost 4 us there
+    # against 70 us on a one-element array
     one = lam.size == 1 and lam.dtype == np.float64 and not any(map(np.ndim, (mhat, jhat, hhat)))
-    dc, df = _coefficients(float(lam.flat[0]) if one else lam, rhat, mhat, jhat, hhat)
+    return large_forms(
+        lam, float(lam.flat[0]) if one else lam, e2, e1, c, s, rhat, mhat, jhat, hhat
+    )
+
+
+def large_forms(
+    lam: Any,
+    lam_c: Any,
+    e2: Any,
+    e1: Any,
+    c: Any,
+    s: Any,
+    rhat: Any,
+    mhat: Any,
+    jhat: Any,
+    hhat: Any,
+) -> dict[str, Any]:
+    """The four scaled product forms of :func:`characteristic_real` above λ = 1.5, on given
+    ``e2 = e^{−2λ}``, ``e1 = 2e^{−λ}``, ``c = cos λ``, ``s = sin λ``: arrays, or Python floats
+    (:func:`flexhub.exact.modes.count_below_one` takes them from ``math``). ``lam_c``: λ as
+    the polynomial coefficients take it (a float where λ is one point)."""
+    chs, shs = 1.0 + e2, 1.0 - e2
+    dc, df = _coefficients(lam_c, rhat, mhat, jhat, hhat)
     terms = (e1, shs * c, chs * s, chs * c, shs * s)
     # summed in order, term by term (what np.sum over the stacked list did, without the stack)
     Dc: NDArray[np.float64] = dc[0] * terms[0]
@@ -585,11 +606,12 @@ def characteristic_one_slope(
     of :func:`tip_series` in μ = λ⁴ and ``d/dλ = 4λ³ d/dμ``. ``dims``: one system (floats).
     """
     lam = np.asarray(lam, dtype=float)
+    key = dims if type(dims) is tuple else tuple(dims)  # floats, as the contract says
     if lam.size <= _SLOPE_TABLE_POINTS:
         # f and f′ as Σ cᵢ(λ) Tᵢ, the ten polynomials cᵢ from one table (_slope_table) and
         # one matrix product on the powers of λ: ~30 numpy calls where the forms below take
         # ~80, which is what a Newton step on a few hundred roots costs
-        A = _slope_table(dims if type(dims) is tuple else tuple(dims), hub)
+        A = _slope_table(key, hub)
         terms = np.empty((5, lam.size))
         _real_terms(lam, terms)
         c = (A @ powers(lam, A.shape[1])).reshape(2, 5, lam.size)
@@ -599,7 +621,6 @@ def characteristic_one_slope(
         f, d = _slope_forms(lam, dims, hub)
     small = lam <= SMALL_LAMBDA
     if small.any():
-        key = dims if type(dims) is tuple else tuple(dims)  # floats, as the contract says
         cl = _tip_series_lists(key)[0 if hub == "clamped" else 1]
         idx = np.flatnonzero(small)
         if idx.size <= 4:  # the one or two low roots a Newton step carries: Python floats

@@ -39,11 +39,11 @@ from ..system import HubBeam
 from . import bvp
 from .functions import (
     SMALL_LAMBDA,
-    _coefficients,
     characteristic_one,
     characteristic_one_slope,
     characteristic_real,
     clamped_clamped_count,
+    large_forms,
 )
 
 Dims = tuple[float, float, float, float]
@@ -68,30 +68,20 @@ def count_below_one(dims: Dims, lam: float, hub: Hub) -> int:
     """:func:`count_below` at one λ > 1.5 on Python floats: the count at the top of a root
     search, ~10 us where the same formulas on a one-element array cost ~75.
 
-    The product forms of :func:`~flexhub.exact.functions.characteristic_real` (the
-    generated coefficients, summed in the same order) and the closed form of
-    :func:`~flexhub.exact.functions.clamped_clamped_count`, each with ``math``.
+    The product forms of :func:`~flexhub.exact.functions.characteristic_real`
+    (:func:`~flexhub.exact.functions.large_forms`, the same operations) on ``math``'s
+    exponentials and cosine, and the closed form of
+    :func:`~flexhub.exact.functions.clamped_clamped_count`.
     """
     if not lam > SMALL_LAMBDA:
         return int(count_below(dims, np.array([lam]), hub)[0])
     r, m, j, h = (float(v) for v in dims)
-    e2 = math.exp(-2.0 * lam)
-    e1 = 2.0 * math.exp(-lam)
-    chs, shs = 1.0 + e2, 1.0 - e2
-    c, s = math.cos(lam), math.sin(lam)
-    dc, df = _coefficients(lam, r, m, j, h)
-    terms = (e1, shs * c, chs * s, chs * c, shs * s)
-    Dc = dc[0] * terms[0]
-    for a, t in zip(dc[1:4], terms[1:4], strict=True):
-        Dc = Dc + a * t
-    Df = df[0] * terms[0]
-    for a, t in zip(df[1:], terms[1:], strict=True):
-        Df = Df + a * t
-    Dcc = e1 - chs * c
-    P1 = chs * s + shs * c - m * lam * Dcc
+    e2, e1 = math.exp(-2.0 * lam), 2.0 * math.exp(-lam)
+    c = large_forms(lam, lam, e2, e1, math.cos(lam), math.sin(lam), r, m, j, h)
+    Dc, Df, Dcc, P1 = c["Dc"], c["Df"], c["Dcc"], c["P1"]
+    # clamped_clamped_count's closed form; its 2e^{−λ} − (1 + e^{−2λ}) cos λ is Dcc itself
     i = math.floor(lam / math.pi)
-    dcc = 2.0 * math.exp(-lam) - (1.0 + math.exp(-2.0 * lam)) * c
-    j0 = i - (1 - (1 if i % 2 == 0 else -1) * (1 if dcc >= 0 else -1)) // 2
+    j0 = i - (1 - (1 if i % 2 == 0 else -1) * (1 if Dcc >= 0 else -1)) // 2
     count = j0 + int(P1 * Dcc < 0) + int(Dc * P1 < 0)
     if hub == "free":
         count += int(Df * Dc < 0) - 1
