@@ -104,8 +104,9 @@ _CHUNK = 16384
 _CHUNK_COMPLEX = 8192
 # θ/u off the axis: its in-place formula (functions.hub_ratio_complex) has few temporaries,
 # and the ~60 numpy calls a chunk weigh less on more points. Side by side on 1e6 points at
-# complex s: 1.47-1.55x its floor at 16384 against 1.61-1.65x at 8192.
-_CHUNK_HUB = 16384
+# complex s, in pairs of processes: 1.35-1.54x its floor at 32768 against 1.46-1.85x at
+# 16384 (better in each of seven pairs) and 1.52-1.58x at 8192; 65536 is no better.
+_CHUNK_HUB = 32768
 #: Most states of a dense state-space model (A is n² doubles).
 MAX_STATES = 4000
 
