@@ -288,45 +288,81 @@ def test_high_mode_shapes_are_orthonormal():
     np.testing.assert_allclose(mass, np.eye(6), atol=1e-9)
 
 
-# --------------------------------------------------------------- Newton in certified brackets
-@settings(max_examples=30, deadline=None)
+# --------------------------------------------------------------- Halley in certified brackets
+def _scaled_mp(system, hub):
+    """The scaled Δ of characteristic_one in mpmath, from the independent Krylov/Cramer
+    equations of reference.py: −4e^{−λ} (free) or 2e^{−λ} (clamped) times them above
+    λ = 1.5; at and below, the series branch, −2/λ⁴ (free) or 1 times them."""
+    f = char_free_mp if hub == "free" else char_clamped_mp
+
+    def scaled(lam):
+        if lam <= 1.5:
+            return -2 * f(system, lam) / lam**4 if hub == "free" else f(system, lam)
+        return (-4 if hub == "free" else 2) * mp.exp(-lam) * f(system, lam)
+
+    return scaled
+
+
+# points on every route: the series (Python floats, and the array above four points), the
+# five-term table on either side of λ = 1.5, both sides of HIGH_LAMBDA = 64, the two-term path
+_EVERY = np.array([0.2, 0.95, 1.45, 1.56, 2.3, 7.9, 31.0, 63.9, 64.0, 64.1, 140.0, 400.0])
+
+
+@settings(max_examples=6, deadline=None)
 @given(strategies.systems(wide=True), st.sampled_from(["free", "clamped"]))
-def test_characteristic_slope_is_the_derivative(system, hub):
-    # against Richardson-extrapolated central differences of characteristic_one, on both
-    # branches (series below λ = 1.5, product forms above), steps kept inside one branch
-    from flexhub.exact.functions import SMALL_LAMBDA, characteristic_one, characteristic_one_slope
+def test_characteristic_derivatives_match_mpmath(system, hub):
+    # f, f′, f″, f‴ of characteristic_one_derivatives against mpmath's derivatives (mp.diffs)
+    # of the independent equations, on each route the points can take: mixed few points
+    # (five-term table, series on floats), all at or above 64 (two-term path), and a
+    # sorted array with a long high tail and many series points (split; series on arrays)
+    from flexhub.exact import functions
+    from flexhub.exact.functions import characteristic_one, characteristic_one_derivatives
 
     dims = system.dimensionless
-    # five points of the series branch (its array path) and, in the second set, two (the
-    # Python floats a Newton step with a few low roots takes)
+    scaled = _scaled_mp(system, hub)
+    ref = np.empty((4, _EVERY.size))
+    for i, x in enumerate(_EVERY):
+        with mp.workdps(30 + int(x / 1.1)):
+            ref[:, i] = [float(v) for v in itertools.islice(mp.diffs(scaled, mp.mpf(x)), 4)]
+    scale = np.abs(ref).max(axis=0)  # derivatives of a sum of sinusoids are of one size
+    high = _EVERY >= functions.HIGH_LAMBDA
+    many = np.concatenate(
+        [np.linspace(0.05, 1.4, 9), _EVERY, np.linspace(2600.0, 4000.0, functions._HIGH_SPLIT)]
+    )
+    at = slice(9, 9 + _EVERY.size)
+    assert functions._high_from(many, functions._HIGH_SPLIT) == 9 + np.count_nonzero(~high)
+    routes = {
+        "few": (characteristic_one_derivatives(_EVERY, dims, hub), slice(None)),
+        "high": (characteristic_one_derivatives(_EVERY[high], dims, hub), high),
+        "split": (characteristic_one_derivatives(many, dims, hub)[:, at], slice(None)),
+    }
+    for name, (got, where) in routes.items():
+        err = np.abs(got - ref[:, where]) / scale[where]
+        assert err.max() <= 2e-12, (name, err.max(axis=1))
+    # and the function alone on the same routes (its high tail from _HIGH_SPLIT_ONE points)
+    long = np.concatenate([_EVERY, np.linspace(2600.0, 4000.0, functions._HIGH_SPLIT_ONE)])
+    for lam, where in ((_EVERY, slice(None)), (_EVERY[high], high), (long, slice(None))):
+        got = characteristic_one(lam, dims, hub)[: _EVERY.size]
+        err = np.abs(got - ref[0, where]) / scale[where]
+        assert err.max() <= 2e-12, err
+
+
+def test_two_term_path_drops_only_what_is_below_rounding():
+    # at and above HIGH_LAMBDA the two-term forms equal the five-term table to rounding
+    # (on 2e4 points); just below, where e^{−λ} still counts, folding the terms would not
     from flexhub.exact import functions
 
-    every = np.array([0.2, 0.7, 0.95, 1.2, 1.45, 1.56, 2.3, 7.9, 31.0, 140.0])
-    table = functions._SLOPE_TABLE_POINTS
-    # both routes above λ = 1.5: the polynomial table (few points) and the regrouped forms
-    for lam, points in ((every, table), (every[[1, 4, 6, 9]], table), (every, 0)):
-        functions._SLOPE_TABLE_POINTS = points
-        try:
-            f, d = characteristic_one_slope(lam, dims, hub)
-        finally:
-            functions._SLOPE_TABLE_POINTS = table
-        ref = characteristic_one(lam, dims, hub)
-        # on the series branch the two may sum different series (the Taylor polynomial of
-        # tip_series, the Krylov 2x2 algebra): rounding of the size of the function there
-        series = lam <= SMALL_LAMBDA
-        size = np.where(series, np.abs(ref[series]).max(), 0.0)
-        assert np.all(np.abs(f - ref) <= 1e-13 * (np.abs(ref) + size)), (f - ref) / ref
-        h = 1e-3 * np.minimum(1.0, np.abs(lam - SMALL_LAMBDA))
-
-        def cd(step, lam=lam):
-            return (
-                characteristic_one(lam + step, dims, hub)
-                - characteristic_one(lam - step, dims, hub)
-            ) / (2 * step)
-
-        fd = (4 * cd(h / 2) - cd(h)) / 3
-        scale = np.abs(fd) + np.abs(f) / lam  # where f' happens to be near 0
-        assert np.all(np.abs(d - fd) <= 1e-6 * scale), np.abs(d - fd) / scale
+    dims = HubBeam.paper().dimensionless
+    lam = np.linspace(functions.HIGH_LAMBDA, 3e4, 20000)
+    for hub in ("free", "clamped"):
+        full = functions._full_rows(functions._derivative_table(dims, hub), lam)
+        two = functions._high_rows(functions._high_table(dims, hub), lam)
+        size = np.abs(full).max(axis=0)
+        assert np.max(np.abs(two - full) / size) <= 1e-14, hub
+        low = np.linspace(2.0, 10.0, 50)
+        full = functions._full_rows(functions._derivative_table(dims, hub), low)
+        two = functions._high_rows(functions._high_table(dims, hub), low)
+        assert np.max(np.abs(two - full) / np.abs(full).max(axis=0)) > 1e-6, hub
 
 
 def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):
@@ -339,11 +375,11 @@ def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):
     system = HubBeam.paper().replace(tip_mass=0.0, tip_inertia=0.0)
     dims = system.dimensionless
     sizes = []
-    slope = modes.characteristic_one_slope  # what the search refines with
+    derivatives = modes.characteristic_one_derivatives  # what the search refines with
     monkeypatch.setattr(
         modes,
-        "characteristic_one_slope",
-        lambda lam, d, h: sizes.append(lam.size) or slope(lam, d, h),
+        "characteristic_one_derivatives",
+        lambda lam, d, h: sizes.append(lam.size) or derivatives(lam, d, h),
     )
     n = 3000
     lam = modes.natural_lambdas(dims, n, "clamped")
@@ -359,9 +395,21 @@ def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):
     assert max(ulps) <= 0.5, ulps  # the nearest double to each root
 
 
-def test_newton_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
+def _arctan_rows(root, k=1.0):
+    """f = arctan(x − r) in the bracket's root r, and f′ (times k), f″, f‴."""
+
+    def fd(x):
+        i = np.array([1, 0, 2])[np.searchsorted([-1.0, 3.0], x)]  # the bracket x is in
+        e = x - root[i]
+        q = 1.0 + e * e
+        return np.array([np.arctan(e), k / q, -2.0 * e / q**2, (6.0 * e * e - 2.0) / q**3])
+
+    return fd
+
+
+def test_halley_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
     from flexhub.lti import roots
-    from flexhub.lti.roots import newton_brackets
+    from flexhub.lti.roots import halley_brackets
 
     finished = []
     real = roots.refine_brackets
@@ -370,24 +418,60 @@ def test_newton_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
         "refine_brackets",
         lambda f, lo, up, **kw: finished.append(lo.size) or real(f, lo, up, **kw),
     )
-
     root = np.array([0.3, -2.0, 7.5])
-
-    def fd(x, k=1.0):
-        i = np.array([1, 0, 2])[np.searchsorted([-1.0, 3.0], x)]  # the bracket x is in
-        return np.arctan(x - root[i]), k / (1.0 + (x - root[i]) ** 2)
-
+    fd = _arctan_rows(root)
     lo, up = np.array([-0.9, -40.0, 3.5]), np.array([2.9, -1.5, 400.0])
     vals = (fd(lo)[0], fd(up)[0])
-    # Newton on arctan from far away overshoots out of the bracket: bisection takes over
-    got = newton_brackets(fd, lo, up, vals)
+    # Halley on arctan from far away overshoots out of the bracket: bisection takes over
+    got = halley_brackets(fd, lo, up, vals)
     assert np.all(np.abs(got - root) <= 8 * np.abs(np.spacing(root))), got - root
-    assert finished == []  # Newton alone
+    assert finished == []  # Halley alone
     # a derivative 100x too small: every step leaves or crawls; after max_steps the
     # brackets go to refine_brackets, and the roots are still right
-    got = newton_brackets(lambda x: fd(x, 0.01), lo, up, vals, max_steps=3)
+    got = halley_brackets(_arctan_rows(root, 0.01), lo, up, vals, max_steps=3)
     assert np.all(np.abs(got - root) <= 8 * np.abs(np.spacing(root))), got - root
     assert finished == [3]  # all three were still open after three steps
+
+
+def test_halley_stops_on_its_error_estimate():
+    # f = e^{x − 10i} − aᵢ in bracket i, every derivative e^{x − 10i}: Halley's step leaves
+    # (c₂² − c₃)e³ = e³/12, which the estimate bounds by (c₂² + c₃)|s|³. From 1e-6 of the
+    # root one step leaves ~1e-19, below 2⁻¹² ulp: one evaluation. From a cell of 0.8 the
+    # first steps leave more, and it goes on until the estimate allows it. Either way the
+    # root is within an ulp of mpmath's (exp's own rounding moves it by up to ~0.7 ulp)
+    from flexhub.lti.roots import halley_brackets
+
+    a = np.array([1.7, 2.9, 5.5, 13.0])
+    shift = 10.0 * np.arange(a.size)
+    with mp.workdps(40):
+        exact = [mp.log(mp.mpf(v)) + int(s) for v, s in zip(a, shift, strict=True)]
+    calls = []
+
+    def fd(x, lie=False):
+        calls.append(x.size)
+        i = np.rint(x / 10.0).astype(int)
+        e = np.exp(x - shift[i])
+        curve = np.zeros_like(e) if lie else e
+        return np.array([e - a[i], e, curve, curve])
+
+    def ulps(got):
+        pairs = zip(got, exact, strict=True)
+        return [float(abs(mp.mpf(float(g)) - r)) / np.spacing(g) for g, r in pairs]
+
+    ref = np.array([float(r) for r in exact])
+    for width, evaluations in ((1e-6, 1), (0.3, 3)):
+        calls.clear()
+        lo, up = ref - width, ref + 1.7 * width
+        got = halley_brackets(fd, lo, up, (fd(lo)[0], fd(up)[0]))
+        assert max(ulps(got)) <= 1.0, ulps(got)
+        assert len(calls) == evaluations + 2, calls  # two for the bracket values
+    # told the curvature is zero, the estimate lets the first Newton step within 2⁻¹⁰ of
+    # the root stand, its error e²/2 hundreds of ulps: the stopping rule is the estimate,
+    # not a count of steps or a step within a few ulps
+    lo, up = ref - 0.3, ref + 0.51
+    calls.clear()
+    got = halley_brackets(lambda x: fd(x, lie=True), lo, up, (fd(lo)[0], fd(up)[0]))
+    assert len(calls) <= 2 + 3 and min(ulps(got)) > 100, (calls, ulps(got))
 
 
 @pytest.mark.parametrize("hub", ["free", "clamped"])

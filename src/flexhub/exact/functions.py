@@ -562,8 +562,23 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     What the root finder evaluates: one function, three transcendental calls a point (the
     lean forms of :func:`hub_ratio_real`) instead of the four functions the count needs. The
     ratios in ``dims`` may be arrays broadcast against ``lam`` (one system per element).
+    For one system (floats) and every λ ≥ :data:`HIGH_LAMBDA`, two transcendental calls a
+    point: ``A(λ) cos λ + B(λ) sin λ`` (:func:`_high_table`).
     """
     lam = np.asarray(lam, dtype=float)
+    flat = lam.reshape(-1)
+    if (
+        flat.size
+        and (flat.size >= _HIGH_SPLIT_ONE or flat[0] >= HIGH_LAMBDA)
+        and type(dims) is tuple
+        and all(isinstance(v, float) for v in dims)
+    ):
+        k = _high_from(flat, _HIGH_SPLIT_ONE)
+        if k < flat.size:  # cos and sin alone (one system) from k on
+            f: NDArray[np.float64] = _high_rows(_high_table(dims, hub)[:2], flat[k:])[0]
+            if k:
+                f = np.concatenate([characteristic_one(flat[:k], dims, hub), f])
+            return f.reshape(lam.shape)
     small = lam <= SMALL_LAMBDA
     one = _df_real if hub == "free" else _dc_real
     if not small.any():
@@ -571,8 +586,9 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
         return out
     idx = np.flatnonzero(small.reshape(-1))
     # up to 32 points (the low roots a refinement step carries, the first cells of a root
-    # search's grid): Horner on Python floats with the Taylor coefficients of det and Den′
-    # (tip_series), ~3 us a point, where the Krylov route costs ~0.3 ms at any size
+    # search's grid): Horner with the Taylor coefficients of det and Den′ (tip_series), on
+    # Python floats (~3 us a point) up to 4 points and on the array above (~10 us), where
+    # the Krylov route costs ~0.3 ms at any size
     few = idx.size <= 32 and all(isinstance(v, float | int) for v in dims)
     if few and idx.size == lam.size:
         out = np.empty(lam.shape)
@@ -584,8 +600,11 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     if few:
         flat = out.reshape(-1)
         coef = _tip_series_lists(tuple(float(v) for v in dims))[0 if hub == "clamped" else 1]
-        for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
-            flat[i] = -2.0 * _horner_scalar(coef, x**4)
+        if idx.size <= 4:
+            for i, x in zip(idx.tolist(), lam.reshape(-1)[idx].tolist(), strict=True):
+                flat[i] = -2.0 * _horner_scalar(coef, x**4)
+        else:  # the same operations on an array (bit for bit: no FMA across numpy calls)
+            flat[idx] = -2.0 * _horner(np.asarray(coef), lam.reshape(-1)[idx] ** 4)
         return out
     ra, ma, ja, ha = (np.broadcast_to(v, lam.shape)[small] if np.ndim(v) else v for v in dims)
     det, _, _, den = small_tip(lam[small] ** 4, (ra, ma, ja, ha))
@@ -593,71 +612,199 @@ def characteristic_one(lam: NDArray[np.float64], dims: Any, hub: str) -> NDArray
     return out
 
 
-def characteristic_one_slope(
+def characteristic_one_derivatives(
     lam: NDArray[np.float64], dims: tuple[float, float, float, float], hub: str
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`characteristic_one` and its derivative in λ, for Newton's method on its roots.
+) -> NDArray[np.float64]:
+    """:func:`characteristic_one` and its first three derivatives in λ, rows (f, f′, f″, f‴):
+    what Halley's method on its roots steps with, and estimates its error from.
 
-    Above λ = 1.5, with f = Σ pᵢ(λ) Tᵢ over the scaled terms Tᵢ of :func:`_real_terms`
-    (each the unscaled term times 2e^{−λ}): ``f′ = −f + Σ pᵢ′ Tᵢ + Σ pᵢ Dᵢ``, where the
-    derivatives of the unscaled terms are again the terms, ``(sh c + ch s)′ = 2 ch c``,
-    ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s`` and ``(sh s)′ = sh c + ch s``; the
-    same three transcendental calls a point give both. At and below, the Taylor polynomials
-    of :func:`tip_series` in μ = λ⁴ and ``d/dλ = 4λ³ d/dμ``. ``dims``: one system (floats).
+    Above λ = 1.5, f = Σ pᵢ(λ) Tᵢ over the scaled terms Tᵢ of :func:`_real_terms`, and the
+    derivative of each Tᵢ is again a combination of the terms (:func:`_derivative_table`), so
+    each derivative is Σ qᵢ(λ) Tᵢ with other polynomials qᵢ: the same three transcendental
+    calls a point give all four, summed from one table of polynomials and one matrix product
+    on the powers of λ, in cache-sized chunks of :data:`_TABLE_CHUNK` points. At and below
+    λ = 1.5, the Taylor polynomial of :func:`tip_series` in μ = λ⁴ and the chain rule.
+    ``dims``: one system (floats).
     """
-    lam = np.asarray(lam, dtype=float)
+    lam = np.asarray(lam, dtype=float).reshape(-1)
     key = dims if type(dims) is tuple else tuple(dims)  # floats, as the contract says
-    if lam.size <= _SLOPE_TABLE_POINTS:
-        # f and f′ as Σ cᵢ(λ) Tᵢ, the ten polynomials cᵢ from one table (_slope_table) and
-        # one matrix product on the powers of λ: ~30 numpy calls where the forms below take
-        # ~80, which is what a Newton step on a few hundred roots costs
-        A = _slope_table(key, hub)
-        terms = np.empty((5, lam.size))
-        _real_terms(lam, terms)
-        c = (A @ powers(lam, A.shape[1])).reshape(2, 5, lam.size)
-        c *= terms
-        f, d = c.sum(axis=1)
-    else:
-        f, d = _slope_forms(lam, dims, hub)
-    small = lam <= SMALL_LAMBDA
-    if small.any():
-        cl = _tip_series_lists(key)[0 if hub == "clamped" else 1]
+    k = (
+        _high_from(lam, _HIGH_SPLIT)
+        if lam.size >= _HIGH_SPLIT or (lam.size and lam[0] >= HIGH_LAMBDA)
+        else lam.size
+    )
+    if k == 0:
+        return _high_rows(_high_table(key, hub), lam)
+    if k == lam.size:
+        out = _full_rows(_derivative_table(key, hub), lam)
+    else:  # a sorted array's high tail on its own path
+        out = np.concatenate(
+            [
+                _full_rows(_derivative_table(key, hub), lam[:k]),
+                _high_rows(_high_table(key, hub), lam[k:]),
+            ],
+            axis=1,
+        )
+    small = lam[:k] <= SMALL_LAMBDA
+    if small.any():  # (λ ≤ 1.5 lies below any high tail)
+        coef = _tip_series_lists(key)[0 if hub == "clamped" else 1]
         idx = np.flatnonzero(small)
-        if idx.size <= 4:  # the one or two low roots a Newton step carries: Python floats
+        if idx.size <= 4:  # the one or two low roots a step carries: Python floats
             for i, x in zip(idx.tolist(), lam[idx].tolist(), strict=True):
-                mu = (x * x) * (x * x)
-                p, dp = cl[-1], 0.0
-                for ck in cl[-2::-1]:
-                    dp = dp * mu + p
-                    p = p * mu + ck
-                f[i] = -2.0 * p
-                d[i] = -8.0 * (x * x * x) * dp
-            return f, d
-        cf = np.asarray(cl)
-        k = np.arange(1, cf.size)
-        x = lam[small]
-        mu = (x * x) * (x * x)
-        f[small] = -2.0 * np.polynomial.polynomial.polyval(mu, cf)
-        d[small] = -8.0 * (x * x * x) * np.polynomial.polynomial.polyval(mu, k * cf[1:])
-    return f, d
+                out[:, i] = _series_derivatives(coef, x)
+        else:
+            out[:, idx] = _series_derivatives(coef, lam[idx])
+    return out
 
 
-#: Points up to which :func:`characteristic_one_slope` sums its polynomials from the table
-#: (fewer numpy calls); above, the regrouped forms (fewer passes over memory). Side by side:
-#: 100 points 59 → 29 us, 1000 points 121 → 82 us; at 1e4 the table costs 1.5-2.5x more.
-_SLOPE_TABLE_POINTS = 2048
+def _full_rows(table: NDArray[np.float64], lam: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rows Σᵢ cₖᵢ(λ) Tᵢ for each block k of ``table``, in chunks of :data:`_TABLE_CHUNK`."""
+    terms = np.empty((5, min(lam.size, _TABLE_CHUNK)))
+    if lam.size <= _TABLE_CHUNK:
+        return _full_sum(table, lam, terms)
+    return np.concatenate(
+        [
+            _full_sum(table, x, terms[:, : x.size])
+            for x in (lam[a : a + _TABLE_CHUNK] for a in range(0, lam.size, _TABLE_CHUNK))
+        ],
+        axis=1,
+    )
+
+
+def _full_sum(
+    table: NDArray[np.float64], lam: NDArray[np.float64], terms: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    _real_terms(lam, terms)
+    c = (table @ powers(lam, table.shape[1])).reshape(-1, 5, lam.size)
+    c *= terms
+    out: NDArray[np.float64] = c.sum(axis=1)
+    return out
+
+
+#: λ from which :func:`characteristic_one` and :func:`characteristic_one_derivatives` take
+#: the scaled terms as cos λ and sin λ alone. There e^{−2λ} < 2⁻¹⁸⁴, so the scaled
+#: hyperbolic factors 1 ± e^{−2λ} are 1 exactly, and the term 2e^{−λ} < 3e-28 (whose
+#: polynomial is of the order of the others') is dropped: it would move a root by less than
+#: 1e-27, 1e-13 of an ulp. So ``f⁽ᵏ⁾ = Aₖ(λ) cos λ + Bₖ(λ) sin λ``: two transcendental calls
+#: a point and 2 polynomials a row, where the five terms take three calls and 5.
+HIGH_LAMBDA = 64.0
+
+#: Points on the two-term path at once (side by side on 1e5 points, derivatives: 4096
+#: cost 1, 2048 1.2, 8192 1.2; the function alone: 4096 and 8192 alike, 2048 1.2).
+_HIGH_CHUNK = 4096
+
+#: Fewest points at λ ≥ HIGH_LAMBDA, at the end of an array, that go to the two-term path
+#: when the points before them do not, for the derivatives and for the function alone:
+#: fewer cost more in calls than the path saves (side by side on the first n roots, the
+#: derivatives gain from n = 600 on, the function from n = 4000).
+_HIGH_SPLIT = 512
+_HIGH_SPLIT_ONE = 2048
+
+
+def _high_from(lam: NDArray[np.float64], least: int) -> int:
+    """Index from which ``lam`` (flat) takes the two-term path: 0 if every λ ≥
+    :data:`HIGH_LAMBDA`; else the start of a tail of at least ``least`` points where all
+    are, when all the rest are below (a sorted array, such as a root search's); else
+    ``lam.size`` (none). Callers skip it (four numpy calls) where neither can hold: fewer
+    than ``least`` points and the first below HIGH_LAMBDA."""
+    high = lam >= HIGH_LAMBDA
+    k = lam.size - int(np.count_nonzero(high))
+    if k == 0 or (lam.size - k >= least and high[k:].all()):
+        return k
+    return lam.size
 
 
 @functools.lru_cache(maxsize=64)
-def _slope_table(dims: tuple[float, float, float, float], hub: str) -> NDArray[np.float64]:
-    """Coefficients (rows; columns λ⁰, λ¹, …) of the polynomials cᵢ with f = Σ cᵢ Tᵢ (rows
-    0–4) and f′ = Σ cᵢ Tᵢ (rows 5–9), Tᵢ the scaled terms of :func:`_real_terms`.
+def _high_table(dims: tuple[float, float, float, float], hub: str) -> NDArray[np.float64]:
+    """Coefficients (columns λ⁰ … λ⁸) of Aₖ, Bₖ with f⁽ᵏ⁾ = Aₖ cos λ + Bₖ sin λ for
+    λ ≥ :data:`HIGH_LAMBDA`, rows (A₀, B₀, A₁, B₁, …, B₃).
 
-    f's are those of :func:`_df_real` (free) or :func:`_dc_real` (clamped). For f′: each
-    Tᵢ is 2e^{−λ} times an unscaled term whose derivative is again a term,
+    There the scaled terms of :func:`_real_terms` are ``(sh c + ch s, sh c − ch s, ch c,
+    sh s) = (cos + sin, cos − sin, cos, sin)`` (the hyperbolic factors are 1) and 2e^{−λ}
+    is dropped, so each block of :func:`_derivative_table` folds to A = c₁ + c₂ + c₃ and
+    B = c₁ − c₂ + c₄. Remembered per system (read-only).
+    """
+    full = _derivative_table(dims, hub).reshape(4, 5, -1)
+    a = full[:, 1] + full[:, 2] + full[:, 3]
+    b = full[:, 1] - full[:, 2] + full[:, 4]
+    out = np.stack([a, b], axis=1).reshape(8, -1)
+    out.setflags(write=False)
+    return out
+
+
+def _high_rows(table: NDArray[np.float64], lam: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rows ``Aₖ cos λ + Bₖ sin λ`` for each (A, B) pair of rows of ``table`` (λ ≥ 64)."""
+    if lam.size <= _HIGH_CHUNK:
+        return _high_sum(table, lam)
+    return np.concatenate(
+        [_high_sum(table, lam[a : a + _HIGH_CHUNK]) for a in range(0, lam.size, _HIGH_CHUNK)],
+        axis=1,
+    )
+
+
+def _high_sum(table: NDArray[np.float64], lam: NDArray[np.float64]) -> NDArray[np.float64]:
+    ab = (table @ powers(lam, table.shape[1])).reshape(-1, 2, lam.size)
+    out: NDArray[np.float64] = ab[:, 0] * np.cos(lam)
+    b = ab[:, 1]
+    b *= np.sin(lam)
+    out += b
+    return out
+
+
+def _series_derivatives(coef: list[float], lam: Any) -> Any:
+    """f = −2 g(λ⁴) and f′, f″, f‴ from the Taylor coefficients of g (floats or an array).
+
+    Horner's rule carries g and its first three derivatives in μ = λ⁴ at once; then
+    ``f′ = −8λ³g′``, ``f″ = −2(16λ⁶g″ + 12λ²g′)``, ``f‴ = −2(64λ⁹g‴ + 144λ⁵g″ + 24λg′)``.
+    """
+    u = lam * lam
+    mu = u * u
+    p0, p1, p2, p3 = coef[-1], 0.0 * lam, 0.0 * lam, 0.0 * lam
+    for ck in coef[-2::-1]:
+        p3 = p3 * mu + p2
+        p2 = p2 * mu + p1
+        p1 = p1 * mu + p0
+        p0 = p0 * mu + ck
+    g1, g2, g3 = p1, 2.0 * p2, 6.0 * p3
+    l3 = u * lam
+    return (
+        -2.0 * p0,
+        -8.0 * l3 * g1,
+        -2.0 * (16.0 * (l3 * l3) * g2 + 12.0 * u * g1),
+        -2.0 * (64.0 * (l3 * l3 * l3) * g3 + 144.0 * (mu * lam) * g2 + 24.0 * lam * g1),
+    )
+
+
+#: Points :func:`characteristic_one_derivatives` sums its table on at once: its (20, n)
+#: temporaries stay in the 1 MB L2 cache (side by side on 1e5 points: 1024, 2048 and 4096
+#: points cost 1.02, 1 and 1.1).
+_TABLE_CHUNK = 2048
+
+
+def _derivative(poly: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """d/dλ of Σ pᵢ(λ) Tᵢ as the polynomials of the same five terms (coefficients of λ⁰, λ¹, …).
+
+    Each Tᵢ is 2e^{−λ} times an unscaled term whose derivative is again a term,
     ``(sh c + ch s)′ = 2 ch c``, ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s``,
-    ``(sh s)′ = sh c + ch s`` (and 1′ = 0), and 2e^{−λ} gives −f: so f′'s polynomials are
-    −cᵢ + cᵢ′ plus those the derivative moves in. Remembered per system (read-only).
+    ``(sh s)′ = sh c + ch s`` (and 1′ = 0), and 2e^{−λ} gives −1 times the whole: so the new
+    polynomials are ``pᵢ′ − pᵢ`` plus those the derivatives of the terms move in.
+    """
+    out = [np.append(np.polynomial.polynomial.polyder(c), 0.0) - c for c in poly]
+    out[1] = out[1] + poly[4]  # (sh s)′ = sh c + ch s
+    out[2] = out[2] + poly[3]  # (ch c)′ = sh c − ch s
+    out[3] = out[3] + 2.0 * poly[1]  # (sh c + ch s)′ = 2 ch c
+    out[4] = out[4] - 2.0 * poly[2]  # (sh c − ch s)′ = −2 sh s
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _derivative_table(dims: tuple[float, float, float, float], hub: str) -> NDArray[np.float64]:
+    """Coefficients (rows; columns λ⁰ … λ⁸) of the polynomials with f⁽ᵏ⁾ = Σ cᵢ Tᵢ, rows
+    5k … 5k + 4 for k = 0 … 3, Tᵢ the scaled terms of :func:`_real_terms`.
+
+    f's are those of :func:`_df_real` (free) or :func:`_dc_real` (clamped); each next block
+    is :func:`_derivative` of the one before (the degree never grows past 8). Remembered per
+    system (read-only).
     """
     r, m, j, h = dims
     if hub == "free":
@@ -667,54 +814,12 @@ def _slope_table(dims: tuple[float, float, float, float], hub: str) -> NDArray[n
         terms.append({2: -z, 6: z6})
     else:
         terms = [{0: 1.0, 4: j * m}, {3: -j}, {1: m}, {0: 1.0, 4: -j * m}, {}]
-    deg = 9
-    e1, plus, minus, chc, shss = (np.array([c.get(k, 0.0) for k in range(deg)]) for c in terms)
-    f = [e1, plus, minus, chc, shss]
-    der = [np.append(np.polynomial.polynomial.polyder(c), 0.0) - c for c in f]
-    der[1] = der[1] + shss  # (sh s)′ = plus
-    der[2] = der[2] + chc  # (ch c)′ = minus
-    der[3] = der[3] + 2.0 * plus  # plus′ = 2 ch c
-    der[4] = der[4] - 2.0 * minus  # minus′ = −2 sh s
-    out = np.array(f + der)
+    blocks = [[np.array([c.get(k, 0.0) for k in range(9)]) for c in terms]]
+    for _ in range(3):
+        blocks.append(_derivative(blocks[-1]))
+    out = np.array([row for block in blocks for row in block])
     out.setflags(write=False)
     return out
-
-
-def _slope_forms(
-    lam: NDArray[np.float64], dims: tuple[float, float, float, float], hub: str
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """f, f′ of :func:`characteristic_one_slope` above λ = 1.5 from the regrouped forms."""
-    r, m, j, h = dims
-    t = _real_terms(lam)
-    e1, plus, minus, chc, shss = t
-    u = lam * lam
-    u2, l3 = u * u, u * lam
-    if hub == "free":
-        f = _df_real(lam, t, r, m, j, h)
-        p, q, w7 = 2 * m * r + r * r, h * m + j * m + 2 * j * r, h * j + j * m * r * r
-        k4, k8, z, z6 = h + 2 * j + 2 * m * r * r, h * j * m, 2 * (m + r), 2 * (m + r) * j * r
-        pb, pc = lam * u * (w7 * u2 - p), lam * (1.0 - q * u2)  # the coefficients of plus, minus
-        pd, pe = u2 * (k8 * u2 - k4), u * (z6 * u2 - z)  # of ch·c, sh·s
-        d = (
-            -f
-            - 4.0 * h * l3 * (1.0 + 2.0 * j * m * u2) * e1
-            + (u * (7.0 * w7 * u2 - 3.0 * p) + pe) * plus
-            + (1.0 - 5.0 * q * u2 + pd) * minus
-            + (l3 * (8.0 * k8 * u2 - 4.0 * k4) + 2.0 * pb) * chc
-            + (lam * (6.0 * z6 * u2 - 2.0 * z) - 2.0 * pc) * shss
-        )
-    else:
-        f = _dc_real(lam, t, r, m, j, h)
-        jm = j * m
-        d = (
-            -f
-            + 4.0 * jm * l3 * e1
-            - 3.0 * j * u * plus
-            + (m + 1.0 - jm * u2) * minus
-            - (4.0 * jm + 2.0 * j) * l3 * chc
-            - 2.0 * m * lam * shss
-        )
-    return f, d
 
 
 def characteristic_scaled(

@@ -16,10 +16,12 @@ Roots
 The scaled Δ_f (free) or Δ_c (clamped) is evaluated on a grid in λ, chunk by chunk of cells;
 if exactly J(top) cells show a sign change, each holds one root and no other cell any (the
 certificate: one count). Otherwise every cell is counted and the crowded ones are split until
-each holds one. Each root is refined to the last bit by Newton's method kept in its bracket
-(:func:`~flexhub.lti.roots.newton_brackets`; safeguarded regula falsi, Anderson–Björck, for any
-bracket it leaves open). Δ is continuous and changes sign once in each such cell, so no root
-is skipped or found twice, at any mode number: the scaled forms neither overflow nor cancel.
+each holds one. Each root is refined to the last bit by Halley's method kept in its bracket
+(:func:`~flexhub.lti.roots.halley_brackets`, on f and its first three derivatives, which also
+say when the last step has left an error far below an ulp; safeguarded regula falsi,
+Anderson–Björck, for any bracket it leaves open). Δ is continuous and changes sign once in
+each such cell, so no root is skipped or found twice, at any mode number: the scaled forms
+neither overflow nor cancel.
 """
 
 from __future__ import annotations
@@ -33,14 +35,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..lti.modal import ModalModel
-from ..lti.roots import newton_brackets, refine_brackets
+from ..lti.roots import halley_brackets, refine_brackets
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
 from . import bvp
 from .functions import (
     SMALL_LAMBDA,
     characteristic_one,
-    characteristic_one_slope,
+    characteristic_one_derivatives,
     characteristic_real,
     clamped_clamped_count,
     large_forms,
@@ -119,12 +121,13 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     hi = (n + 2) * np.pi
     while (top := count_below_one(dims, hi, hub)) < n:
         hi *= 1.5
-    # cells of π/16 below 8π, where the low modes curve the most over a cell (their brackets
-    # then close in fewer steps), and of _CELL above
+    # cells of π/32 below 8π, where the low modes curve the most over a cell (from there
+    # Halley's first step leaves them within reach of a second, as it does the rest), and
+    # of _CELL above
     fine = min(8 * np.pi, hi)
     grid = np.concatenate(
         [
-            np.linspace(0.0, fine, 129)[:-1],
+            np.linspace(0.0, fine, 257)[:-1],
             np.linspace(fine, hi, int(np.ceil((hi - fine) / _CELL)) + 1),
         ]
     )
@@ -144,8 +147,8 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
         i = cells[: n - found]
         if i.size:
             roots.append(
-                newton_brackets(
-                    lambda lam: characteristic_one_slope(lam, dims, hub),
+                halley_brackets(
+                    lambda lam: characteristic_one_derivatives(lam, dims, hub),
                     gs[i],
                     gs[i + 1],
                     values=(g[i], g[i + 1]),

@@ -385,24 +385,34 @@ def refine_brackets(
     return out
 
 
-def newton_brackets(
-    fd: Callable[[FArray], tuple[FArray, FArray]],
+#: Halley's method takes a root as done when the error its last step leaves is predicted
+#: below this fraction of an ulp: far below the rounding of a typical f itself, which moves
+#: a computed root by a sizeable part of an ulp (so more steps would not change it).
+HALLEY_TOLERANCE = 2.0**-12
+
+
+def halley_brackets(
+    fd: Callable[[FArray], FArray],
     lo: FArray,
     up: FArray,
     values: tuple[FArray, FArray],
     max_steps: int = 30,
 ) -> FArray:
-    """The simple root of f in each bracket [lo, up] by Newton's method kept in the bracket.
+    """The simple root of f in each bracket [lo, up] by Halley's method kept in the bracket.
 
-    ``fd(x)`` returns ``(f(x), f′(x))``; ``values`` are f(lo), f(up), of opposite signs. The
-    first point is the regula falsi point of each bracket. At every step the sign of f(x)
-    moves one end of the bracket to x, so the root never leaves it; a Newton step that would
-    leave it, or is not finite, is a bisection instead. A root is done when its Newton step
-    is within 4 ulps of x: it is then x − step (near a simple root Newton's error is below
-    its step, which is there the rounding of f itself). Quadratic convergence: about five
-    evaluations from a cell of π/2, against eight or nine for :func:`refine_brackets`. Each
-    step evaluates only the brackets still open; any still open after ``max_steps`` (f′ far
-    from the truth, say) are finished by :func:`refine_brackets` on their brackets.
+    ``fd(x)`` returns the rows ``(f, f′, f″, f‴)`` at x; ``values`` are f(lo), f(up), of
+    opposite signs. The first point is the regula falsi point of each bracket. Halley's step
+    ``s = t/(1 − t f″/2f′)``, t = f/f′, converges cubically: the error it leaves is
+    ``(c₂² − c₃) e³`` with c₂ = f″/2f′, c₃ = f‴/6f′ and e ≈ s the error before it. A root is
+    done, at x − s, when ``(c₂² + |c₃|)|s|³`` is below :data:`HALLEY_TOLERANCE` ulps (and
+    |s| ≤ 2⁻¹⁰, where the Taylor terms beyond are smaller still), or when |s| is within 4 ulps
+    of x, or f(x) = 0. So a good start needs one evaluation, where Newton's method needs a
+    second to see that its step has become small.
+
+    At every step the sign of f(x) moves one end of the bracket to x, so the root never
+    leaves it; a step that would leave it, or is not finite, is a bisection instead. Each
+    step evaluates only the brackets still open; any still open after ``max_steps`` (wrong
+    derivatives, say) are finished by :func:`refine_brackets` on their brackets.
     """
     lo = np.array(lo, dtype=float)
     up = np.array(up, dtype=float)
@@ -412,12 +422,23 @@ def newton_brackets(
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         x = _inside((lo * fup - up * flo) / (fup - flo), lo, up)
         # Each step takes the finished roots out first, then moves the brackets of the rest
-        # in place: at 1e5 roots the bookkeeping otherwise cost as much as evaluating f, f′.
+        # in place: at 1e5 roots the bookkeeping otherwise cost as much as evaluating f.
         for _ in range(max_steps):
-            fx, dx = fd(x)
-            step = fx / dx
+            fx, d1, d2, d3 = fd(x)
+            t = fx / d1
+            c2 = d2 / d1
+            c2 *= 0.5
+            step = t / (1.0 - t * c2)
             xn = x - step
-            done = np.abs(step) <= 4.0 * np.spacing(x)
+            a = np.abs(step)
+            tol = np.spacing(x)
+            # the error left, bounded by (c₂² + |c₃|)|s|³, against the tolerance in ulps
+            left = np.abs(d3 / d1)
+            left *= 1.0 / 6.0
+            left += c2 * c2
+            left *= a * a * a
+            done = (left <= HALLEY_TOLERANCE * tol) & (a <= 2.0**-10)
+            done |= a <= 4.0 * tol
             done |= fx == 0
             nd = np.count_nonzero(done)
             if nd == x.size:
@@ -441,7 +462,7 @@ def newton_brackets(
 
 
 def _inside(x: FArray, lo: FArray, up: FArray) -> FArray:
-    """The next point of :func:`newton_brackets` in each bracket, from the proposed ``x``.
+    """The next point of :func:`halley_brackets` in each bracket, from the proposed ``x``.
 
     ``x`` where it is strictly inside ``(lo, up)``. Where it is on or past an end by at most
     four ulps, one ulp inside that end: the root is then at the end to rounding (a
