@@ -266,6 +266,81 @@ def test_property_count_certifies_every_root(system, hub):
     np.testing.assert_array_equal(m.mode_count(w * (1 + 1e-10), hub=hub), n + 1)
 
 
+@settings(max_examples=15, deadline=None)
+@given(systems, st.sampled_from(["free", "clamped"]))
+def test_property_count_certifies_every_root_past_the_first_chunk(system, hub):
+    # 6000 roots: past the first chunk of cells the grid is one point a root, between
+    # predicted roots; the count just below and above each root is still its index
+    from flexhub.exact import modes
+
+    dims = system.dimensionless
+    lam = modes.natural_lambdas(dims, 6000, hub)
+    assert np.all(np.diff(lam) > 0)
+    below = modes.count_below(dims, lam * (1 - 1e-12), hub)
+    above = modes.count_below(dims, lam * (1 + 1e-12), hub)
+    np.testing.assert_array_equal(below, np.arange(6000))
+    np.testing.assert_array_equal(above, np.arange(1, 6001))
+
+
+def test_phase_aligned_grid_one_point_a_root_and_its_certificate(monkeypatch):
+    from flexhub.exact import modes
+
+    dims = HubBeam.paper().dimensionless
+    n = 12000
+    grid_points, steps, fallbacks = [], [], []
+    one, derivs, counting = (
+        modes.characteristic_one,
+        modes.characteristic_one_derivatives,
+        modes._isolated_by_counting,
+    )
+    monkeypatch.setattr(
+        modes, "characteristic_one", lambda x, d, h: grid_points.append(x.size) or one(x, d, h)
+    )
+    monkeypatch.setattr(
+        modes,
+        "characteristic_one_derivatives",
+        lambda x, d, h: steps.append(x.size) or derivs(x, d, h),
+    )
+    monkeypatch.setattr(
+        modes, "_isolated_by_counting", lambda *a: fallbacks.append(1) or counting(*a)
+    )
+    lam = modes.natural_lambdas(dims, n, "free")
+    first = steps[0]  # the roots of the first chunk of cells (the first step takes all)
+    # past the first chunk one grid point and one Halley evaluation a root (+ the two roots
+    # above the n-th the certificate counts)
+    assert sum(grid_points[1:]) <= n - first + 3, (grid_points, first)
+    assert sum(steps) <= 2 * first + (n - first), steps
+    assert fallbacks == []
+    # each root is certified by the count either side, and one in the aligned range is
+    # the double nearest mpmath's root
+    below = modes.count_below(dims, lam * (1 - 1e-12), "free")
+    np.testing.assert_array_equal(below, np.arange(n))
+    k = first + 300
+    ref = roots_mp(HubBeam.paper(), [lam[k]], "free", digits=20)[0]
+    assert abs(ref - lam[k]) <= np.spacing(lam[k]), (ref - lam[k]) / np.spacing(lam[k])
+    # predictions off by a quarter period put grid points next to roots: a cell shows no
+    # sign change, the search goes back to cells of π/2 there (two grid points a root), and
+    # the roots are the same; with the certificate's count off by one, counting takes over
+    aligned = modes._phase_aligned
+
+    def off(dims, n, hub, found, start, fstart, hi):
+        found = found.copy()
+        found[-1] += np.pi / 2
+        return aligned(dims, n, hub, found, start, fstart, hi)
+
+    monkeypatch.setattr(modes, "_phase_aligned", off)
+    grid_points.clear()
+    again = modes.natural_lambdas(dims, n, "free")
+    assert fallbacks == []
+    assert sum(grid_points[1:]) >= 2 * (n - first), grid_points
+    np.testing.assert_allclose(again, lam, rtol=4e-16, atol=0)
+    count = modes.count_below_one
+    monkeypatch.setattr(modes, "count_below_one", lambda d, x, h: count(d, x, h) + 1)
+    again = modes.natural_lambdas(dims, n, "free")
+    assert fallbacks == [1]
+    np.testing.assert_allclose(again, lam, rtol=4e-16, atol=0)
+
+
 def test_high_mode_shapes_are_orthonormal():
     system = HubBeam.paper()
     L, r = system.length, system.hub_radius

@@ -135,29 +135,126 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     # stays cache-sized, and off fresh pages (at 1e5 roots, page faults on the large
     # temporaries took a quarter of the time here)
     roots: list[FArray] = []
-    changes = found = 0
+    changes = 0
+    g = np.empty(0)  # Δ on the chunk before
     for a in range(0, grid.size - 1, _CHUNK):
+        found = sum(r.size for r in roots)
+        if a and found >= _PHASE_FIT:
+            # past the first chunk: one grid point a root, between predicted roots, for as
+            # long as every cell shows its sign change; then cells of _CELL again
+            aligned = _phase_aligned(dims, n, hub, np.concatenate(roots), grid[a], g[-1], hi)
+            if aligned is None:
+                return _isolated_by_counting(dims, n, hub, grid)
+            new, more, start = aligned
+            roots.append(new)
+            changes += more
+            if start < hi:
+                rest = np.linspace(start, hi, int(np.ceil((hi - start) / _CELL)) + 1)
+                for b in range(0, rest.size - 1, _CHUNK):
+                    if (more := _search(dims, n, hub, rest[b : b + _CHUNK + 1], roots)) < 0:
+                        return _isolated_by_counting(dims, n, hub, grid)
+                    changes += more
+            break
         gs = grid[a : a + _CHUNK + 1]
         g = characteristic_one(gs, dims, hub)
-        sg = np.sign(g)
-        if not np.all(sg):
+        if (more := _search(dims, n, hub, gs, roots, g)) < 0:
             return _isolated_by_counting(dims, n, hub, grid)
-        cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
-        changes += cells.size
-        i = cells[: n - found]
-        if i.size:
-            roots.append(
-                halley_brackets(
-                    lambda lam: characteristic_one_derivatives(lam, dims, hub),
-                    gs[i],
-                    gs[i + 1],
-                    values=(g[i], g[i + 1]),
-                )
-            )
-            found += i.size
+        changes += more
     if changes != top:
         return _isolated_by_counting(dims, n, hub, grid)
     return np.concatenate(roots)
+
+
+def _search(
+    dims: Dims, n: int, hub: Hub, gs: FArray, roots: list[FArray], g: FArray | None = None
+) -> int:
+    """The cells of ``gs`` whose ends differ in sign, refined (up to n roots in all) and
+    appended to ``roots``; the number of such cells, or −1 if Δ is 0 at a grid point.
+    ``g``: Δ on ``gs`` where the caller has it."""
+    if g is None:
+        g = characteristic_one(gs, dims, hub)
+    sg = np.sign(g)
+    if not np.all(sg):
+        return -1
+    cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
+    i = cells[: n - sum(r.size for r in roots)]
+    if i.size:
+        roots.append(
+            halley_brackets(
+                lambda lam: characteristic_one_derivatives(lam, dims, hub),
+                gs[i],
+                gs[i + 1],
+                values=(g[i], g[i + 1]),
+            )
+        )
+    return int(cells.size)
+
+
+#: Roots found before the grid goes over to one point a root (:func:`_phase_aligned`); the
+#: phase is fitted over the last half of them.
+_PHASE_FIT = 2048
+
+
+def _phase_aligned(
+    dims: Dims, n: int, hub: Hub, found: FArray, start: float, fstart: float, hi: float
+) -> tuple[FArray, int, float] | None:
+    """Roots above ``start`` (a grid point past the last root found) on a grid of one point
+    a root: the roots, the number of cells with a sign change, and where the grid stopped
+    (``hi``, or the start of the first chunk where a cell did not change sign, from which
+    the caller goes on with cells of π/2). None if Δ is 0 at a grid point.
+
+    At high λ the roots are π apart but for a phase that drifts as a/λ (the next terms of
+    the asymptotic expansion are of order 1/λ²): a is fitted to the last root found and
+    the one 1024 before it, which predicts each next root to ~1e-9 at λ ≈ 1e4 for the test
+    systems. The grid points are the midpoints between predicted roots, one a root where
+    cells of π/2 take two, and each bracket's Halley iteration starts at its predicted
+    root, from where one step finishes it. A chunk is kept only if every one of its cells
+    changes sign (each then holds an odd number of roots, and the caller's count at ``hi``
+    makes it one); where the expansion does not hold yet (a phase still turning, as with a
+    tip inertia that only counts at λ ~ 1e4), a cell without a sign change ends it. The
+    certificate is the caller's, unchanged: a poor prediction costs Halley steps or cells
+    of π/2, never a root.
+    """
+    m = _PHASE_FIT // 2
+    last = float(found[-1])
+    prev = float(found[-1 - m])
+    drift = (last - prev - m * np.pi) / (1.0 / last - 1.0 / prev)
+    k = np.arange(1.0, _CHUNK // 2 + 1)
+    roots: list[FArray] = []
+    left = n - found.size
+    changes = 0
+    while True:
+        base = last + k * np.pi
+        pred = base + drift * (1.0 / base - 1.0 / last)
+        mid = pred + 0.5 * np.pi  # between each predicted root and the next
+        end = np.searchsorted(mid, hi)
+        points = np.append(mid[:end], hi) if end < mid.size else mid
+        g = characteristic_one(points, dims, hub)
+        if not (np.all(g) and fstart):
+            return None
+        lo_g = np.concatenate([[fstart], g[:-1]])
+        cells = np.flatnonzero((lo_g > 0) != (g > 0))
+        if cells.size < points.size:  # not one root a cell: cells of π/2 from here
+            break
+        changes += cells.size
+        i = cells[:left]
+        if i.size:
+            lo_pts = np.concatenate([[start], points[:-1]])
+            roots.append(
+                halley_brackets(
+                    lambda lam: characteristic_one_derivatives(lam, dims, hub),
+                    lo_pts[i],
+                    points[i],
+                    values=(lo_g[i], g[i]),
+                    start=pred[i],
+                )
+            )
+            left -= i.size
+        # the next chunk on from this one's last predicted root
+        start, fstart, last = float(points[-1]), float(g[-1]), float(pred[-1])
+        if end < mid.size:
+            break
+    return (np.concatenate(roots) if roots else np.empty(0)), changes, start
 
 
 def _isolated_by_counting(dims: Dims, n: int, hub: Hub, grid: FArray) -> FArray:

@@ -397,11 +397,13 @@ def halley_brackets(
     up: FArray,
     values: tuple[FArray, FArray],
     max_steps: int = 30,
+    start: FArray | None = None,
 ) -> FArray:
     """The simple root of f in each bracket [lo, up] by Halley's method kept in the bracket.
 
     ``fd(x)`` returns the rows ``(f, f′, f″, f‴)`` at x; ``values`` are f(lo), f(up), of
-    opposite signs. The first point is the regula falsi point of each bracket. Halley's step
+    opposite signs. The first point is ``start`` (a predicted root, say) where given and
+    inside the bracket, else the regula falsi point of each bracket. Halley's step
     ``s = t/(1 − t f″/2f′)``, t = f/f′, converges cubically: the error it leaves is
     ``(c₂² − c₃) e³`` with c₂ = f″/2f′, c₃ = f‴/6f′ and e ≈ s the error before it. A root is
     done, at x − s, when ``(c₂² + |c₃|)|s|³`` is below :data:`HALLEY_TOLERANCE` ulps (and
@@ -420,7 +422,10 @@ def halley_brackets(
     out = np.empty(lo.shape)
     act = np.arange(lo.size)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        x = _inside((lo * fup - up * flo) / (fup - flo), lo, up)
+        rf = (lo * fup - up * flo) / (fup - flo)
+        x = _inside(
+            rf if start is None else np.where((start > lo) & (start < up), start, rf), lo, up
+        )
         # Each step takes the finished roots out first, then moves the brackets of the rest
         # in place: at 1e5 roots the bookkeeping otherwise cost as much as evaluating f.
         for _ in range(max_steps):
