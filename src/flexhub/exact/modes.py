@@ -16,7 +16,10 @@ Roots
 The scaled Δ_f (free) or Δ_c (clamped) is evaluated on a grid in λ, chunk by chunk of cells;
 if exactly J(top) cells show a sign change, each holds one root and no other cell any (the
 certificate: one count). Otherwise every cell is counted and the crowded ones are split until
-each holds one. Each root is refined to the last bit by Halley's method kept in its bracket
+each holds one. The cells are π/32 wide below 8π and π/2 above; past the first chunk, where
+the roots are π apart but for a phase drifting as a/λ, the grid points are the midpoints
+between predicted roots (one a root, :func:`_phase_aligned`) for as long as every cell shows
+its sign change. Each root is refined to the last bit by Halley's method kept in its bracket
 (:func:`~flexhub.lti.roots.halley_brackets`, on f and its first three derivatives, which also
 say when the last step has left an error far below an ulp; safeguarded regula falsi,
 Anderson–Björck, for any bracket it leaves open). Δ is continuous and changes sign once in
