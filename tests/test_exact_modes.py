@@ -508,6 +508,59 @@ def test_halley_brackets_stays_in_the_bracket_and_falls_back(monkeypatch):
     assert finished == [3]  # all three were still open after three steps
 
 
+def test_halley_brackets_negative_roots_stop_on_the_estimate(monkeypatch):
+    # x² − 5 on [−3, −2] and x² − 7 on [2, 3]: roots that no double equals (f is never 0
+    # on the way), one below 0, where an ulp is |np.spacing(x)|; each stops on its own
+    # estimate within four evaluations, within an ulp of mpmath's root
+    from flexhub.lti import roots
+    from flexhub.lti.roots import halley_brackets
+
+    finished, calls = [], []
+    real = roots.refine_brackets
+    monkeypatch.setattr(
+        roots,
+        "refine_brackets",
+        lambda f, lo, up, **kw: finished.append(lo.size) or real(f, lo, up, **kw),
+    )
+    c = np.array([5.0, 7.0])
+
+    def fd(x):
+        calls.append(x.size)
+        k = (x > 0).astype(int)
+        return np.array([x * x - c[k], 2.0 * x, 2.0 + 0.0 * x, 0.0 * x])
+
+    lo, up = np.array([-3.0, 2.0]), np.array([-2.0, 3.0])
+    got = halley_brackets(fd, lo, up, (fd(lo)[0], fd(up)[0]))
+    with mp.workdps(40):
+        ref = [-mp.sqrt(5), mp.sqrt(7)]
+    ulps = [
+        float(abs(mp.mpf(float(g)) - r)) / abs(np.spacing(g)) for g, r in zip(got, ref, strict=True)
+    ]
+    assert max(ulps) <= 1.0, ulps
+    assert finished == [] and len(calls) <= 2 + 4, calls
+
+
+def test_refine_brackets_closes_negative_brackets_as_fast_as_positive():
+    # np.spacing is negative below 0: a width test against it never passed, and a bracket
+    # of negative numbers ran all 200 steps (the real closed-loop poles are negative)
+    from flexhub.lti.roots import refine_brackets
+
+    calls = {}
+    for sign in (1.0, -1.0):
+        calls[sign] = 0
+
+        def f(x, sign=sign):
+            calls[sign] += 1
+            return x * x - 5.0
+
+        lo, up = sorted(sign * np.array([2.0, 3.0]))
+        got = refine_brackets(f, np.array([lo]), np.array([up]))
+        with mp.workdps(40):
+            err = abs(mp.mpf(float(got[0])) - sign * mp.sqrt(5)) / abs(np.spacing(got[0]))
+        assert err <= 1.0, (sign, err)
+    assert calls[-1.0] == calls[1.0] <= 20, calls
+
+
 def test_halley_stops_on_its_error_estimate():
     # f = e^{x − 10i} − aᵢ in bracket i, every derivative e^{x − 10i}: Halley's step leaves
     # (c₂² − c₃)e³ = e³/12, which the estimate bounds by (c₂² + c₃)|s|³. From 1e-6 of the
