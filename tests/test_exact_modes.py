@@ -422,22 +422,22 @@ def test_characteristic_derivatives_match_mpmath(system, hub):
         assert err.max() <= 2e-12, err
 
 
-def test_two_term_path_drops_only_what_is_below_rounding():
+@settings(max_examples=20, deadline=None)
+@given(strategies.systems(wide=True), st.sampled_from(["free", "clamped"]))
+def test_two_term_path_drops_only_what_is_below_rounding(system, hub):
     # at and above HIGH_LAMBDA the two-term forms equal the five-term table to rounding
     # (on 2e4 points); just below, where e^{−λ} still counts, folding the terms would not
     from flexhub.exact import functions
 
-    dims = HubBeam.paper().dimensionless
+    dims = system.dimensionless
     lam = np.linspace(functions.HIGH_LAMBDA, 3e4, 20000)
-    for hub in ("free", "clamped"):
-        full = functions._full_rows(functions._derivative_table(dims, hub), lam)
-        two = functions._high_rows(functions._high_table(dims, hub), lam)
-        size = np.abs(full).max(axis=0)
-        assert np.max(np.abs(two - full) / size) <= 1e-14, hub
-        low = np.linspace(2.0, 10.0, 50)
-        full = functions._full_rows(functions._derivative_table(dims, hub), low)
-        two = functions._high_rows(functions._high_table(dims, hub), low)
-        assert np.max(np.abs(two - full) / np.abs(full).max(axis=0)) > 1e-6, hub
+    full = functions._full_rows(functions._derivative_table(dims, hub), lam)
+    two = functions._high_rows(functions._high_table(dims, hub), lam)
+    assert np.max(np.abs(two - full) / np.abs(full).max(axis=0)) <= 2e-14
+    low = np.linspace(2.0, 10.0, 50)
+    full = functions._full_rows(functions._derivative_table(dims, hub), low)
+    two = functions._high_rows(functions._high_table(dims, hub), low)
+    assert np.max(np.abs(two - full) / np.abs(full).max(axis=0)) > 1e-6
 
 
 def test_roots_on_the_grid_take_one_step_and_are_correctly_rounded(monkeypatch):

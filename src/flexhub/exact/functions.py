@@ -683,10 +683,12 @@ def _full_sum(
 
 #: λ from which :func:`characteristic_one` and :func:`characteristic_one_derivatives` take
 #: the scaled terms as cos λ and sin λ alone. There e^{−2λ} < 2⁻¹⁸⁴, so the scaled
-#: hyperbolic factors 1 ± e^{−2λ} are 1 exactly, and the term 2e^{−λ} < 3e-28 (whose
-#: polynomial is of the order of the others') is dropped: it would move a root by less than
-#: 1e-27, 1e-13 of an ulp. So ``f⁽ᵏ⁾ = Aₖ(λ) cos λ + Bₖ(λ) sin λ``: two transcendental calls
-#: a point and 2 polynomials a row, where the five terms take three calls and 5.
+#: hyperbolic factors 1 ± e^{−2λ} are 1 exactly, and the term 2e^{−λ} ≤ 3.2e-28 is dropped
+#: (its polynomial is of the size of the ch·c term's: ĥĵm̂λ⁸ + ĥλ⁴ against ĥĵm̂λ⁸ − k₄λ⁴
+#: free, 1 + ĵm̂λ⁴ against 1 − ĵm̂λ⁴ clamped). So ``f⁽ᵏ⁾ = Aₖ(λ) cos λ + Bₖ(λ) sin λ``: two
+#: transcendental calls a point and 2 polynomials a row, where the five terms take three
+#: calls and 5. The two forms agree to rounding (7e-15 of the rows' size at most, on 300
+#: random systems of the wide test ranges, λ from 64 to 3e4).
 HIGH_LAMBDA = 64.0
 
 #: Points on the two-term path at once (side by side on 1e5 points, derivatives: 4096
@@ -775,9 +777,9 @@ def _series_derivatives(coef: list[float], lam: Any) -> Any:
     )
 
 
-#: Points :func:`characteristic_one_derivatives` sums its table on at once: its (20, n)
-#: temporaries stay in the 1 MB L2 cache (side by side on 1e5 points: 1024, 2048 and 4096
-#: points cost 1.02, 1 and 1.1).
+#: Points :func:`characteristic_one_derivatives` sums its five-term table on at once: its
+#: (20, n) temporaries stay in the 1 MB L2 cache (side by side on 1e4 and 1e5 points, 2048
+#: cost 1, 1024 1.17–1.21, 4096 1.18–1.24 and 8192 1.26–2.05).
 _TABLE_CHUNK = 2048
 
 

@@ -208,10 +208,11 @@ def _phase_aligned(
 
     At high λ the roots are π apart but for a phase that drifts as a/λ (the next terms of
     the asymptotic expansion are of order 1/λ²): a is fitted to the last root found and
-    the one 1024 before it, which predicts each next root to ~1e-9 at λ ≈ 1e4 for the test
-    systems. The grid points are the midpoints between predicted roots, one a root where
-    cells of π/2 take two, and each bracket's Halley iteration starts at its predicted
-    root, from where one step finishes it. A chunk is kept only if every one of its cells
+    the one 1024 before it, which predicts the next chunk's roots to within 1e-9 at
+    λ ≈ 1.3e4 for most test systems (3e-7 and 2e-5 for the SI and soft-hub ones). The grid
+    points are the midpoints between predicted roots, one a root where cells of π/2 take
+    two, and each bracket's Halley iteration starts at its predicted root, from where one
+    step finishes it. A chunk is kept only if every one of its cells
     changes sign (each then holds an odd number of roots, and the caller's count at ``hi``
     makes it one); where the expansion does not hold yet (a phase still turning, as with a
     tip inertia that only counts at λ ~ 1e4), a cell without a sign change ends it. The
