@@ -416,6 +416,7 @@ def test_characteristic_derivatives_match_mpmath(system, hub):
         assert err.max() <= 2e-12, (name, err.max(axis=1))
     # and the function alone on the same routes (its high tail from _HIGH_SPLIT_ONE points)
     long = np.concatenate([_EVERY, np.linspace(2600.0, 4000.0, functions._HIGH_SPLIT_ONE)])
+    assert functions._high_from(long, functions._HIGH_SPLIT_ONE) == np.count_nonzero(~high)
     for lam, where in ((_EVERY, slice(None)), (_EVERY[high], high), (long, slice(None))):
         got = characteristic_one(lam, dims, hub)[: _EVERY.size]
         err = np.abs(got - ref[0, where]) / scale[where]
