@@ -140,7 +140,12 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     roots: list[FArray] = []
     changes = 0
     g = np.empty(0)  # Δ on the chunk before
-    for a in range(0, grid.size - 1, _CHUNK):
+    # up to _TWO_PHASE_CELLS cells (~2000 roots) one chunk, where the calls of a second
+    # phase would cost more than they save; beyond, a short first chunk and then one grid
+    # point a root
+    first = _FIRST_CHUNK if grid.size - 1 > _TWO_PHASE_CELLS else _CHUNK
+    ends = [*range(first, grid.size - 1, _CHUNK), grid.size - 1]
+    for a, e in zip([0, *ends[:-1]], ends, strict=True):
         found = sum(r.size for r in roots)
         if a and found >= _PHASE_FIT:
             # past the first chunk: one grid point a root, between predicted roots, for as
@@ -158,7 +163,7 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
                         return _isolated_by_counting(dims, n, hub, grid)
                     changes += more
             break
-        gs = grid[a : a + _CHUNK + 1]
+        gs = grid[a : e + 1]
         g = characteristic_one(gs, dims, hub)
         if (more := _search(dims, n, hub, gs, roots, g)) < 0:
             return _isolated_by_counting(dims, n, hub, grid)
@@ -195,7 +200,17 @@ def _search(
 
 #: Roots found before the grid goes over to one point a root (:func:`_phase_aligned`); the
 #: phase is fitted over the last half of them.
-_PHASE_FIT = 2048
+_PHASE_FIT = 256
+
+#: Cells of the first chunk where the grid has more than _TWO_PHASE_CELLS: ~500 roots, up
+#: to λ ≈ 1600, before one point a root. Side by side at 1e4 roots (in pairs of processes):
+#: 1024 cells 4.75–4.86× one function, 2048 5.1–5.3×, 8192 5.5×; at 1e5 4.2, 4.35 and 4.35×.
+_FIRST_CHUNK = 1024
+
+#: Cells from which the search has two phases. Side by side with one chunk, in pairs of
+#: processes: 1000 roots 8.5–9.7× one function against 7.6× (with a first chunk of 1024 or
+#: 2048 cells), 1500 alike, 2000 6.4–6.8× against 6.8–7.0×, 3000 5.9× against 6.6×.
+_TWO_PHASE_CELLS = 4096
 
 
 def _phase_aligned(
@@ -206,18 +221,18 @@ def _phase_aligned(
     (``hi``, or the start of the first chunk where a cell did not change sign, from which
     the caller goes on with cells of π/2). None if Δ is 0 at a grid point.
 
-    At high λ the roots are π apart but for a phase that drifts as a/λ (the next terms of
-    the asymptotic expansion are of order 1/λ²): a is fitted to the last root found and
-    the one 1024 before it, which predicts the next chunk's roots to within 1e-9 at
-    λ ≈ 1.3e4 for most test systems (3e-7 and 2e-5 for the SI and soft-hub ones). The grid
-    points are the midpoints between predicted roots, one a root where cells of π/2 take
-    two, and each bracket's Halley iteration starts at its predicted root, from where one
-    step finishes it. A chunk is kept only if every one of its cells
-    changes sign (each then holds an odd number of roots, and the caller's count at ``hi``
-    makes it one); where the expansion does not hold yet (a phase still turning, as with a
-    tip inertia that only counts at λ ~ 1e4), a cell without a sign change ends it. The
-    certificate is the caller's, unchanged: a poor prediction costs Halley steps or cells
-    of π/2, never a root.
+    At high λ the roots are π apart but for a phase that drifts as a/λ (the next terms of the
+    asymptotic expansion are of order 1/λ²): a is fitted to the last root found and the one 128
+    before it, again after each chunk, which predicts the 4096 roots after λ ≈ 1600 to within
+    7e-7 for most test systems (4e-5 for the SI one, 3e-3 for the soft hub), and those after λ ≈
+    1.3e4 to within 5e-10 (2e-7, 1e-5). The grid points are the midpoints between predicted
+    roots, one a root where cells of π/2 take two, and each bracket's Halley iteration starts at
+    its predicted root, from where one step finishes it. A chunk is kept only if every one of
+    its cells changes sign (each then holds an odd number of roots, and the caller's count at
+    ``hi`` makes it one); where the expansion does not hold yet (a phase still turning, as with
+    a tip inertia that only counts at λ ~ 1e4), a cell without a sign change ends it. The
+    certificate is the caller's, unchanged: a poor prediction costs Halley steps or cells of
+    π/2, never a root.
     """
     m = _PHASE_FIT // 2
     last = float(found[-1])
@@ -254,10 +269,14 @@ def _phase_aligned(
                 )
             )
             left -= i.size
-        # the next chunk on from this one's last predicted root
-        start, fstart, last = float(points[-1]), float(g[-1]), float(pred[-1])
+        start, fstart = float(points[-1]), float(g[-1])
         if end < mid.size:
             break
+        if i.size == points.size > m:  # the phase again, from this chunk's roots
+            last, prev = float(roots[-1][-1]), float(roots[-1][-1 - m])
+            drift = (last - prev - m * np.pi) / (1.0 / last - 1.0 / prev)
+        else:  # (no roots needed any more) on from this chunk's last predicted root
+            last = float(pred[-1])
     return (np.concatenate(roots) if roots else np.empty(0)), changes, start
 
 
