@@ -22,9 +22,10 @@ between predicted roots (one a root, :func:`_phase_aligned`) for as long as ever
 its sign change. Each root is refined to the last bit by Halley's method kept in its bracket
 (:func:`~flexhub.lti.roots.halley_brackets`, on f and its first three derivatives, which also
 say when the last step has left an error far below an ulp; safeguarded regula falsi,
-Anderson–Björck, for any bracket it leaves open). Δ is continuous and changes sign once in
-each such cell, so no root is skipped or found twice, at any mode number: the scaled forms
-neither overflow nor cancel.
+Anderson–Björck, for any bracket it leaves open). Δ is continuous (the scaled function is Δ
+times a positive factor, which jumps at λ = 1.5 where the series takes over, so its sign is
+Δ's) and changes sign once in each such cell, so no root is skipped or found twice, at any
+mode number: the scaled forms neither overflow nor cancel.
 """
 
 from __future__ import annotations
