@@ -308,6 +308,13 @@ def continuous_phase(
     return np.concatenate([[ph[0]], ph[0] + np.cumsum(total)])
 
 
+def _ulp(x: FArray) -> FArray:
+    """The spacing of the doubles at each x, positive (``np.spacing`` is negative below 0, and
+    a width or step compared with it there never passes)."""
+    out: FArray = np.spacing(np.abs(x))
+    return out
+
+
 def refine_brackets(
     f: Callable[..., FArray],
     lo: FArray,
@@ -346,7 +353,7 @@ def refine_brackets(
         # keep a step of at least a few ulps inside the bracket (as Brent's method does), so
         # that the last steps close the bracket instead of stalling at one end; fmax takes
         # lo + tiny for a NaN (0/0)
-        tiny = 2.0 * np.spacing(np.abs(up))  # (np.spacing is negative below 0)
+        tiny = 2.0 * _ulp(up)
         inner_lo, inner_up = lo + tiny, up - tiny
         c = np.fmin(np.fmax(c, inner_lo), inner_up)
         bad = inner_lo >= inner_up  # within 4 ulps: bisect
@@ -373,7 +380,7 @@ def refine_brackets(
         lo, flo = np.where(left | hit, c, lo), np.where(left | hit, fc, flo)
         up, fup = np.where(left, up, c), np.where(left, fup, fc)
         side = move
-        done = up - lo <= 2.0 * np.spacing(np.abs(up))
+        done = up - lo <= 2.0 * _ulp(up)
         if done.any():
             out[act[done]] = 0.5 * (lo[done] + up[done])
             keep = ~done
@@ -436,7 +443,7 @@ def halley_brackets(
             step = t / (1.0 - t * c2)
             xn = x - step
             a = np.abs(step)
-            tol = np.spacing(np.abs(x))  # an ulp of x (np.spacing is negative below 0)
+            tol = _ulp(x)
             # the error left, bounded by (c₂² + |c₃|)|s|³, against the tolerance in ulps
             left = np.abs(d3 / d1)
             left *= 1.0 / 6.0
@@ -478,8 +485,8 @@ def _inside(x: FArray, lo: FArray, up: FArray) -> FArray:
     ok = (x > lo) & (x < up)
     if ok.all():
         return x
-    near_up = (x >= up) & (x - up <= 4.0 * np.spacing(np.abs(up)))
-    near_lo = (x <= lo) & (lo - x <= 4.0 * np.spacing(np.abs(lo)))
+    near_up = (x >= up) & (x - up <= 4.0 * _ulp(up))
+    near_lo = (x <= lo) & (lo - x <= 4.0 * _ulp(lo))
     nudged = np.where(near_up, np.nextafter(up, lo), np.nextafter(lo, up))
     nudged_ok = (near_up | near_lo) & (nudged > lo) & (nudged < up)
     return np.where(ok, x, np.where(nudged_ok, nudged, 0.5 * (lo + up)))
