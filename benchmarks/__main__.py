@@ -254,25 +254,54 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
     exact = ExactModel(system)
-    from flexhub.exact import modes
+    from flexhub.exact import compiled, modes
     from flexhub.exact.functions import characteristic_one, characteristic_real
 
-    out: dict[str, Any] = {"exact_seconds": {}, "floor_seconds": {}, "one_function_seconds": {}}
+    out: dict[str, Any] = {
+        "exact_seconds": {},
+        "floor_seconds": {},
+        "one_function_seconds": {},
+        "compiled_seconds": {},
+        "compiled_max_ulps": {},
+    }
+
+    def kernels_on(n: int) -> np.ndarray:
+        compiled.use(True)
+        try:
+            return ExactModel(system).natural_frequencies(n)
+        finally:
+            compiled.use(None)
+
+    try:
+        import numba  # noqa: F401
+
+        have_numba = True
+    except ImportError:
+        have_numba = False
     for n in sizes["modes"]:
         lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
+        # with the compiled Halley steps (flexhub[fast]) where numba is installed, in turn too
+        kern: list[Callable[[], Any]] = [lambda n=n: kernels_on(n)] if have_numba else []
         # a fresh model each time (ExactModel remembers the frequencies it has computed),
         # timed in turn with the floor: one evaluation of the characteristic functions the
         # count needs at n points, and the leaner one, the one function refined on, alone:
         # the better of the whole array at once and cache-sized chunks (the whole array's
         # large temporaries fault in fresh pages, or not, as the allocator's state has it)
-        t, fl, one_whole, one_chunks = timeit_side(
+        t, fl, one_whole, one_chunks, *t_kern = timeit_side(
             lambda n=n: ExactModel(system).natural_frequencies(n),
             lambda lam=lam: characteristic_real(lam, *system.dimensionless),
             lambda lam=lam: characteristic_one(lam, system.dimensionless, "free"),
             lambda lam=lam: modes._char(system.dimensionless, lam, "free"),
+            *kern,
             repeat=repeat,
         )
         one = min(one_whole, one_chunks)
+        if t_kern:
+            w = exact.natural_frequencies(n)
+            out["compiled_seconds"][str(n)] = t_kern[0]
+            out["compiled_max_ulps"][str(n)] = float(
+                np.max(np.abs(kernels_on(n) - w) / np.spacing(w))
+            )
         out["exact_seconds"][str(n)] = t
         out["floor_seconds"][str(n)] = fl
         out["one_function_seconds"][str(n)] = one
@@ -719,8 +748,15 @@ def markdown(res: dict[str, Any]) -> str:
         lines.append(
             f"| 2. first {n} exact free-hub frequencies | {1e3 * t:.1f} ms (floor: the four "
             f"characteristic functions the count needs at {n} points once, {1e3 * fl:.2f} ms; "
-            f"the one function refined on, alone, {1e3 * one:.2f} ms: {t / one:.3g}×) | | "
-            f"{t / fl:.3g}× floor |"
+            f"the one function refined on, alone, {1e3 * one:.2f} ms: {t / one:.3g}×) | "
+            + (
+                f"compiled Halley steps (`flexhub[fast]`): {1e3 * tk:.2f} ms, {tk / one:.3g}× "
+                f"the one function (frequencies within {mo['compiled_max_ulps'][n]:.0f} ulp of "
+                "the numpy path's)"
+                if (tk := mo.get("compiled_seconds", {}).get(n))
+                else ""
+            )
+            + f" | {t / fl:.3g}× floor |"
         )
     if mo.get("mp_rel_error"):
         errs = ", ".join(

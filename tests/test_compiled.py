@@ -15,7 +15,7 @@ import strategies
 from flexhub import ExactModel, HubBeam
 from flexhub.exact import compiled
 from flexhub.exact.functions import SMALL_LAMBDA
-from reference import reference
+from reference import SYSTEMS, reference, roots_mp
 
 pytest.importorskip("numba")
 
@@ -126,3 +126,93 @@ def test_theta_u_at_complex_s_compiled_against_mpmath(both):
     _, got = both(lambda: ex.hub_angle(s))
     want = np.array([reference(system, v)["theta"] for v in s])
     np.testing.assert_allclose(got, want, rtol=1e-11)
+
+
+# ---- the root search's Halley refinement ---------------------------------------------------
+
+
+def _lambdas(system: HubBeam, n: int, hub: str) -> np.ndarray:
+    from flexhub.exact import modes
+
+    return modes.natural_lambdas(tuple(float(v) for v in system.dimensionless), n, hub)
+
+
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_natural_frequencies_compiled_are_the_numpy_paths_to_an_ulp(both, hub):
+    # every test system; 3000 roots take one chunk of cells, 12000 the one-point-a-root phase
+    for name in sorted(SYSTEMS):
+        for n in (3000, 12000) if name == "paper" else (3000,):
+            ref, got = both(lambda name=name, n=n: _lambdas(SYSTEMS[name], n, hub))
+            assert got.shape == ref.shape == (n,)
+            ulps = np.abs(got - ref) / np.spacing(ref)
+            assert ulps.max() <= 2, (name, n, ulps.max())
+            # different bits (Horner where numpy takes a matrix product) seldom move a root
+            assert np.count_nonzero(ulps) <= 3, (name, n)
+
+
+def test_natural_frequencies_compiled_against_mpmath(both):
+    system = HubBeam.paper()
+    idx = np.array([1, 2, 5, 30, 100, 1000, 3000]) - 1  # the series branch, five and two terms
+    _, got = both(lambda: _lambdas(system, 3000, "free"))
+    ref = roots_mp(system, got[idx], "free", digits=30)
+    np.testing.assert_allclose(got[idx], ref, rtol=2.5e-16, atol=0)
+
+
+def test_compiled_rows_are_the_derivatives_of_the_numpy_path():
+    from flexhub.exact.functions import (
+        HIGH_LAMBDA,
+        _derivative_table,
+        _high_table,
+        _tip_series_lists,
+        characteristic_one_derivatives,
+    )
+
+    dims = tuple(float(v) for v in HubBeam.paper().dimensionless)
+    compiled._kernel("halley")  # compiles _ROWS
+    for hub in ("free", "clamped"):
+        series = np.asarray(_tip_series_lists(dims)[0 if hub == "clamped" else 1])
+        tables = (_derivative_table(dims, hub), _high_table(dims, hub), series)
+        lam = np.concatenate([np.linspace(0.05, SMALL_LAMBDA, 7), np.geomspace(1.51, 3e3, 40)])
+        got = np.array([compiled._ROWS(x, *tables) for x in lam]).T
+        # one point at a time: each on the route the kernel takes (two terms from λ = 64)
+        want = np.column_stack(
+            [characteristic_one_derivatives(lam[i : i + 1], dims, hub) for i in range(lam.size)]
+        )
+        low = lam <= SMALL_LAMBDA
+        np.testing.assert_array_equal(got[:, low], want[:, low])  # the same code, bit for bit
+        size = np.abs(want).max(axis=0)  # each row's error against the largest at that λ
+        err = np.abs(got - want).max(axis=0) / size
+        assert err[~low].max() < 1e-13 and (lam >= HIGH_LAMBDA).sum() > 10
+
+
+def test_compiled_search_hands_open_brackets_to_regula_falsi(both, monkeypatch):
+    # derivative rows of NaN: every Halley step is a bisection, 30 of them leave each bracket
+    # above λ = 1.5 open, and refine_brackets (which needs f alone) must finish them
+    from flexhub.exact import functions
+
+    def spoilt(table_of):
+        def table(dims, hub):
+            t = table_of(dims, hub).copy()
+            t[t.shape[0] // 4 :] = np.nan  # all but f's rows
+            return t
+
+        return table
+
+    from flexhub.lti.roots import refine_brackets
+
+    calls = []
+
+    def counted(f, lo, up, **kw):
+        calls.append(lo.size)
+        return refine_brackets(f, lo, up, **kw)
+
+    system = HubBeam.paper()
+    ref, _ = both(lambda: _lambdas(system, 40, "free"))
+    monkeypatch.setattr(compiled, "_derivative_table", spoilt(functions._derivative_table))
+    monkeypatch.setattr(compiled, "_high_table", spoilt(functions._high_table))
+    monkeypatch.setattr(compiled, "refine_brackets", counted)
+    _, got = both(lambda: _lambdas(system, 40, "free"))
+    assert calls == [39]  # all but the first root (λ₁ = 1.30, on the series branch)
+    assert got[0] == ref[0]
+    # regula falsi closes each bracket to 2 ulps and takes its midpoint
+    assert (np.abs(got - ref) / np.spacing(ref)).max() <= 2

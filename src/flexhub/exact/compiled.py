@@ -1,4 +1,5 @@
-"""Optional compiled kernels for long sweeps of θ/u (numba: ``flexhub[fast]``).
+"""Optional compiled kernels for long sweeps of θ/u and for the root search (numba:
+``flexhub[fast]``).
 
 The numpy path of θ/u on s = jω spends about as long on its ~40 elementwise multiply-adds
 (one pass over memory each) as on the three transcendental calls it needs. The kernel here
@@ -16,9 +17,18 @@ repeat, so a kernel's values would differ from the numpy path's in the last bits
 (:func:`~flexhub.exact.functions.hub_ratio_complex`). There, and for the fields (deflection,
 slope, moment), the numpy paths run with the kernels on or off.
 
+The root search of the natural frequencies refines its brackets by Halley's method
+(:func:`halley_brackets`). On a hundred brackets the numpy path spends about 70 array
+operations a step, each costing more than its arithmetic, on the derivative table and the
+bookkeeping; the kernel takes one bracket at a time through the same start, steps, stop test
+and bracket updates. Its derivatives sum the numpy path's polynomials by Horner's rule where
+numpy takes a matrix product, so a root may differ by an ulp (tests hold the two within 2 ulps
+on every test system, and both to mpmath's roots).
+
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
-millions of points, so a short script is faster without it. Turn it on
+millions of points (θ/u) or thousands of root searches (a design loop that asks a new
+system for its first modes each time), so a short script is faster without it. Turn it on
 with ``FLEXHUB_COMPILED=1`` in the environment or :func:`use`; ``FLEXHUB_COMPILED=0`` (or
 unset) keeps the pure numpy paths. Asked for without numba installed, the first call that
 would use it raises an ``ImportError`` that says how to install it.
@@ -33,7 +43,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .functions import SMALL_LAMBDA, _dc_real, _df_real
+from ..lti.roots import HALLEY_TOLERANCE, refine_brackets
+from .functions import (
+    HIGH_LAMBDA,
+    SMALL_LAMBDA,
+    _dc_real,
+    _derivative_table,
+    _df_real,
+    _high_table,
+    _tip_series_lists,
+    characteristic_one,
+)
 
 _ENV = "FLEXHUB_COMPILED"
 _wanted: bool | None = None  # None: as the environment says
@@ -128,18 +148,155 @@ def _hub_jw(
         out[i] = (scale * det) / (mu * dp) if dp != 0 else -math.inf
 
 
-_SOURCES = {"hub_jw": _hub_jw}
+def _horner(row: Any, x: Any) -> Any:
+    v = row[row.size - 1]
+    for q in range(row.size - 2, -1, -1):
+        v = v * x + row[q]
+    return v
+
+
+def _rows(x: Any, table: Any, high: Any, series: Any) -> Any:
+    """``f, f′, f″, f‴`` of :func:`~flexhub.exact.functions.characteristic_one_derivatives`
+    at one λ: the series in μ = λ⁴ and the chain rule at and below λ = 1.5 (its operations
+    in its order); the five scaled terms with each polynomial of ``table``
+    (:func:`~flexhub.exact.functions._derivative_table`) by Horner's rule below
+    :data:`~flexhub.exact.functions.HIGH_LAMBDA`; ``A cos λ + B sin λ`` with the polynomials
+    of ``high`` (:func:`~flexhub.exact.functions._high_table`) from there."""
+    if x <= SMALL_LAMBDA:
+        u = x * x
+        mu = u * u
+        p0 = series[series.size - 1]
+        p1 = 0.0 * x
+        p2 = 0.0 * x
+        p3 = 0.0 * x
+        for q in range(series.size - 2, -1, -1):
+            p3 = p3 * mu + p2
+            p2 = p2 * mu + p1
+            p1 = p1 * mu + p0
+            p0 = p0 * mu + series[q]
+        g1, g2, g3 = p1, 2.0 * p2, 6.0 * p3
+        l3 = u * x
+        return (
+            -2.0 * p0,
+            -8.0 * l3 * g1,
+            -2.0 * (16.0 * (l3 * l3) * g2 + 12.0 * u * g1),
+            -2.0 * (64.0 * (l3 * l3 * l3) * g3 + 144.0 * (mu * x) * g2 + 24.0 * x * g1),
+        )
+    if x >= HIGH_LAMBDA:
+        c, s = math.cos(x), math.sin(x)
+        return (
+            _HORNER(high[0], x) * c + _HORNER(high[1], x) * s,
+            _HORNER(high[2], x) * c + _HORNER(high[3], x) * s,
+            _HORNER(high[4], x) * c + _HORNER(high[5], x) * s,
+            _HORNER(high[6], x) * c + _HORNER(high[7], x) * s,
+        )
+    # _real_terms at one point
+    e1 = math.exp(-x)
+    co, si = math.cos(x), math.sin(x)
+    chs = e1 * e1
+    shs = 1.0 - chs
+    chs = chs + 1.0
+    e1 = e1 * 2.0
+    shc = shs * co
+    chs_ = chs * si
+    t1, t2, t3, t4 = shc + chs_, shc - chs_, chs * co, shs * si
+    return (
+        _HORNER(table[0], x) * e1
+        + _HORNER(table[1], x) * t1
+        + _HORNER(table[2], x) * t2
+        + _HORNER(table[3], x) * t3
+        + _HORNER(table[4], x) * t4,
+        _HORNER(table[5], x) * e1
+        + _HORNER(table[6], x) * t1
+        + _HORNER(table[7], x) * t2
+        + _HORNER(table[8], x) * t3
+        + _HORNER(table[9], x) * t4,
+        _HORNER(table[10], x) * e1
+        + _HORNER(table[11], x) * t1
+        + _HORNER(table[12], x) * t2
+        + _HORNER(table[13], x) * t3
+        + _HORNER(table[14], x) * t4,
+        _HORNER(table[15], x) * e1
+        + _HORNER(table[16], x) * t1
+        + _HORNER(table[17], x) * t2
+        + _HORNER(table[18], x) * t3
+        + _HORNER(table[19], x) * t4,
+    )
+
+
+def _halley(
+    lo_: Any,
+    up_: Any,
+    flo_: Any,
+    fup_: Any,
+    start: Any,
+    table: Any,
+    high: Any,
+    series: Any,
+    tolerance: Any,
+    out: Any,
+) -> None:
+    """:func:`~flexhub.lti.roots.halley_brackets` one bracket at a time, on :func:`_rows`:
+    the same start, steps, stop and bracket; NaN where 30 steps leave a bracket open."""
+    for i in range(lo_.size):
+        lo, up, flo, fup = lo_[i], up_[i], flo_[i], fup_[i]
+        pos_lo = flo > 0
+        x = start[i]
+        if not (x > lo and x < up):  # (NaN: no start given) the regula falsi point
+            x = (lo * fup - up * flo) / (fup - flo)
+            if not (x > lo and x < up):
+                x = 0.5 * (lo + up)
+        res = math.nan
+        for _ in range(30):
+            f, d1, d2, d3 = _ROWS(x, table, high, series)
+            if f == 0.0:
+                res = x
+                break
+            t = f / d1
+            c2 = d2 / d1
+            c2 *= 0.5
+            step = t / (1.0 - t * c2)
+            xn = x - step
+            a = abs(step)
+            tol = np.spacing(abs(x))
+            left = abs(d3 / d1) * (1.0 / 6.0) + c2 * c2
+            left *= a * a * a
+            if (left <= tolerance * tol and a <= 2.0**-10) or a <= 4.0 * tol:
+                res = xn
+                break
+            if (f > 0) == pos_lo:  # the root is in (x, up]
+                lo = x
+            else:
+                up = x
+            # roots.py's _inside
+            if xn > lo and xn < up:
+                x = xn
+            elif xn >= up and xn - up <= 4.0 * np.spacing(abs(up)) and np.nextafter(up, lo) > lo:
+                x = np.nextafter(up, lo)
+            elif xn <= lo and lo - xn <= 4.0 * np.spacing(abs(lo)) and np.nextafter(lo, up) < up:
+                x = np.nextafter(lo, up)
+            else:
+                x = 0.5 * (lo + up)
+        out[i] = res
+
+
+_SOURCES = {"hub_jw": _hub_jw, "halley": _halley}
+_HORNER: Any = None
+_ROWS: Any = None
 
 
 def _kernel(name: str) -> Any:
     """The compiled kernel ``name``, compiled on its first use in the process."""
-    global _DC, _DF
+    global _DC, _DF, _HORNER, _ROWS
     k = _kernels.get(name)
     if k is None:
         nb = _numba()
         if _DC is None:
             _DC = nb.njit(inline="always")(_dc_real)
             _DF = nb.njit(inline="always")(_df_real)
+        if _ROWS is None:
+            _HORNER = nb.njit(inline="always")(_horner)
+            _ROWS = nb.njit(inline="always")(_rows)
         # no disk cache: numba's does not see a change in functions defined in another file
         # (numba/numba#1833), and these call functions.py's formulas
         k = _kernels[name] = nb.njit(nogil=True)(_SOURCES[name])
@@ -172,4 +329,58 @@ def hub_angle_jw(
     out = np.empty(w.shape, dtype=complex)
     cdet, cden = (np.ascontiguousarray(v) for v in coef)
     _kernel("hub_jw")(w, lam, e, c, s, *dims, scale, wref, cdet, cden, inertia, SMALL_LAMBDA, out)
+    return out
+
+
+def halley_brackets(
+    dims: tuple[float, float, float, float],
+    hub: str,
+    lo: NDArray[np.float64],
+    up: NDArray[np.float64],
+    values: tuple[NDArray[np.float64], NDArray[np.float64]],
+    start: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """The root of :func:`~flexhub.exact.functions.characteristic_one` in each bracket, as
+    :func:`~flexhub.lti.roots.halley_brackets` refines it on
+    :func:`~flexhub.exact.functions.characteristic_one_derivatives`, compiled: one bracket
+    at a time through the same start, steps, stop test and bracket updates, where the numpy
+    path spends about 70 array operations a step (~1 us each on a hundred brackets) on the
+    bookkeeping and the derivative table. Its f, f′, f″ and f‴ are the numpy path's on the
+    series branch (λ ≤ 1.5) bit for bit; above, they sum the same polynomials by Horner's rule
+    where numpy takes a matrix product, and take the two-term forms from λ = 64 on however
+    the points are grouped, so they differ in the last bits and a root may differ by an ulp
+    (tests hold the two to 2 ulps). A bracket that 30 steps leave open is finished by
+    :func:`~flexhub.lti.roots.refine_brackets`, as there.
+    """
+    lo = np.ascontiguousarray(lo, dtype=float).reshape(-1)
+    up = np.ascontiguousarray(up, dtype=float).reshape(-1)
+    flo, fup = (np.ascontiguousarray(v, dtype=float).reshape(-1) for v in values)
+    st = (
+        np.full(lo.size, np.nan)
+        if start is None
+        else np.ascontiguousarray(start, dtype=float).reshape(-1)
+    )
+    key = tuple(float(v) for v in dims)
+    series = np.asarray(_tip_series_lists(key)[0 if hub == "clamped" else 1])
+    out = np.empty(lo.size)
+    _kernel("halley")(
+        lo,
+        up,
+        flo,
+        fup,
+        st,
+        _derivative_table(key, hub),
+        _high_table(key, hub),
+        series,
+        HALLEY_TOLERANCE,
+        out,
+    )
+    open_ = np.flatnonzero(np.isnan(out))
+    if open_.size:
+        out[open_] = refine_brackets(
+            lambda z: characteristic_one(z, key, hub),
+            lo[open_],
+            up[open_],
+            values=(flo[open_], fup[open_]),
+        )
     return out

@@ -42,7 +42,7 @@ from ..lti.modal import ModalModel
 from ..lti.roots import halley_brackets, refine_brackets
 from ..model import Hub, Model, ModeShapes
 from ..system import HubBeam
-from . import bvp
+from . import bvp, compiled
 from .functions import (
     SMALL_LAMBDA,
     characteristic_one,
@@ -188,15 +188,30 @@ def _search(
     cells = np.flatnonzero(sg[:-1] * sg[1:] < 0)
     i = cells[: n - sum(r.size for r in roots)]
     if i.size:
-        roots.append(
-            halley_brackets(
-                lambda lam: characteristic_one_derivatives(lam, dims, hub),
-                gs[i],
-                gs[i + 1],
-                values=(g[i], g[i + 1]),
-            )
-        )
+        roots.append(_refine(dims, hub, gs[i], gs[i + 1], (g[i], g[i + 1])))
     return int(cells.size)
+
+
+def _refine(
+    dims: Dims,
+    hub: Hub,
+    lo: FArray,
+    up: FArray,
+    values: tuple[FArray, FArray],
+    start: FArray | None = None,
+) -> FArray:
+    """The root in each bracket by Halley's method on Δ and its derivatives: the numpy path
+    (:func:`~flexhub.lti.roots.halley_brackets`), or its compiled twin
+    (:func:`~flexhub.exact.compiled.halley_brackets`) where the kernels are asked for."""
+    if compiled.wanted():
+        return compiled.halley_brackets(dims, hub, lo, up, values, start)
+    return halley_brackets(
+        lambda lam: characteristic_one_derivatives(lam, dims, hub),
+        lo,
+        up,
+        values=values,
+        start=start,
+    )
 
 
 #: Roots found before the grid goes over to one point a root (:func:`_phase_aligned`); the
@@ -260,15 +275,7 @@ def _phase_aligned(
         i = cells[:left]
         if i.size:
             lo_pts = np.concatenate([[start], points[:-1]])
-            roots.append(
-                halley_brackets(
-                    lambda lam: characteristic_one_derivatives(lam, dims, hub),
-                    lo_pts[i],
-                    points[i],
-                    values=(lo_g[i], g[i]),
-                    start=pred[i],
-                )
-            )
+            roots.append(_refine(dims, hub, lo_pts[i], points[i], (lo_g[i], g[i]), pred[i]))
             left -= i.size
         start, fstart = float(points[-1]), float(g[-1])
         if end < mid.size:
