@@ -620,3 +620,14 @@ def test_count_at_one_point_on_python_floats_is_the_array_count(hub):
         got = [modes.count_below_one(dims, float(x), hub) for x in lam]
         np.testing.assert_array_equal(got, modes.count_below(dims, lam, hub))
         assert got[-200:] == list(range(1, 201))  # just above root k: k below
+
+
+def test_search_grid_is_linspaces_to_the_last_bit():
+    from flexhub.exact import modes
+
+    his = [3.0, 8 * np.pi, 8 * np.pi + 1e-9, 8 * np.pi + modes._CELL, 314.2, 3.1e5 + 0.3]
+    for hi in his:
+        fine = min(8 * np.pi, hi)
+        cells = int(np.ceil((hi - fine) / modes._CELL))
+        want = np.concatenate([np.linspace(0.0, fine, 257)[:-1], np.linspace(fine, hi, cells + 1)])
+        np.testing.assert_array_equal(modes._grid(fine, hi), want)

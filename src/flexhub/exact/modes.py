@@ -129,12 +129,7 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     # Halley's first step leaves them within reach of a second, as it does the rest), and
     # of _CELL above
     fine = min(8 * np.pi, hi)
-    grid = np.concatenate(
-        [
-            np.linspace(0.0, fine, 257)[:-1],
-            np.linspace(fine, hi, int(np.ceil((hi - fine) / _CELL)) + 1),
-        ]
-    )
+    grid = _grid(fine, hi)
     # chunk by chunk of cells, each refined as soon as its signs are known: every temporary
     # stays cache-sized, and off fresh pages (at 1e5 roots, page faults on the large
     # temporaries took a quarter of the time here)
@@ -172,6 +167,22 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
     if changes != top:
         return _isolated_by_counting(dims, n, hub, grid)
     return np.concatenate(roots)
+
+
+def _grid(fine: float, hi: float) -> FArray:
+    """256 cells from 0 to ``fine``, and cells of about :data:`_CELL` from there to ``hi``:
+    ``np.linspace``'s points to the last bit (its steps, as scaled integers), in three array
+    operations where two calls of it and a concatenation take ~15 us."""
+    cells = int(np.ceil((hi - fine) / _CELL))
+    grid = np.arange(257.0 + cells)
+    grid[:256] *= fine / 256
+    if cells:
+        top = grid[256:]
+        top -= 256.0
+        top *= (hi - fine) / cells
+        top += fine
+    grid[-1] = hi
+    return grid
 
 
 def _search(
