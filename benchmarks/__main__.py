@@ -280,7 +280,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         have_numba = False
     for n in sizes["modes"]:
         lam = np.sqrt(exact.natural_frequencies(n) / system.frequency_scale)
-        # with the compiled Halley steps (flexhub[fast]) where numba is installed, in turn too
+        # with the compiled kernels (flexhub[fast]) where numba is installed, in turn too
         kern: list[Callable[[], Any]] = [lambda n=n: kernels_on(n)] if have_numba else []
         # a fresh model each time (ExactModel remembers the frequencies it has computed),
         # timed in turn with the floor: one evaluation of the characteristic functions the
@@ -750,7 +750,8 @@ def markdown(res: dict[str, Any]) -> str:
             f"characteristic functions the count needs at {n} points once, {1e3 * fl:.2f} ms; "
             f"the one function refined on, alone, {1e3 * one:.2f} ms: {t / one:.3g}×) | "
             + (
-                f"compiled Halley steps (`flexhub[fast]`): {1e3 * tk:.2f} ms, {tk / one:.3g}× "
+                f"compiled kernels (`flexhub[fast]`, grid and Halley steps): {1e3 * tk:.2f} "
+                f"ms, {tk / one:.3g}× "
                 f"the one function (frequencies within {mo['compiled_max_ulps'][n]:.0f} ulp of "
                 "the numpy path's)"
                 if (tk := mo.get("compiled_seconds", {}).get(n))

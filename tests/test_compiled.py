@@ -216,3 +216,20 @@ def test_compiled_search_hands_open_brackets_to_regula_falsi(both, monkeypatch):
     assert got[0] == ref[0]
     # regula falsi closes each bracket to 2 ulps and takes its midpoint
     assert (np.abs(got - ref) / np.spacing(ref)).max() <= 2
+
+
+def test_compiled_values_are_the_f_halley_steps_on_and_the_numpy_functions():
+    from flexhub.exact.functions import characteristic_one, characteristic_one_derivatives
+
+    dims = tuple(float(v) for v in HubBeam.paper().dimensionless)
+    lam = np.concatenate([np.linspace(0.0, SMALL_LAMBDA, 9), np.geomspace(1.51, 3e5, 200)])
+    for hub in ("free", "clamped"):
+        got = compiled.characteristic_one(lam, dims, hub)
+        _, tables = compiled._tables(dims, hub)
+        np.testing.assert_array_equal(got, [compiled._ROWS(x, *tables)[0] for x in lam])
+        # the numpy function one point at a time (each on the route the kernel takes), to
+        # rounding of the largest of f … f‴ there
+        want = np.array([characteristic_one(lam[i : i + 1], dims, hub)[0] for i in range(lam.size)])
+        size = np.abs(characteristic_one_derivatives(lam, dims, hub)).max(axis=0)
+        assert np.all(np.abs(got - want) <= 1e-13 * size)
+        assert np.array_equal(np.sign(got), np.sign(want))

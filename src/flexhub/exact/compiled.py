@@ -17,13 +17,15 @@ repeat, so a kernel's values would differ from the numpy path's in the last bits
 (:func:`~flexhub.exact.functions.hub_ratio_complex`). There, and for the fields (deflection,
 slope, moment), the numpy paths run with the kernels on or off.
 
-The root search of the natural frequencies refines its brackets by Halley's method
-(:func:`halley_brackets`). On a hundred brackets the numpy path spends about 70 array
-operations a step, each costing more than its arithmetic, on the derivative table and the
-bookkeeping; the kernel takes one bracket at a time through the same start, steps, stop test
-and bracket updates. Its derivatives sum the numpy path's polynomials by Horner's rule where
-numpy takes a matrix product, so a root may differ by an ulp (tests hold the two within 2 ulps
-on every test system, and both to mpmath's roots).
+The root search of the natural frequencies evaluates Δ on a grid and refines each bracket by
+Halley's method. On a hundred brackets the numpy path spends about 70 array operations a
+Halley step, each costing more than its arithmetic, on the derivative table and the
+bookkeeping; the kernel :func:`halley_brackets` takes one bracket at a time through the same
+start, steps, stop test and bracket updates, and :func:`characteristic_one` evaluates the
+search's first chunk of grid (up to 8192 points; beyond, at high λ, numpy's vectorised cosine
+and sine cost less than scalar calls) on the same scalar formulas. They sum the numpy path's
+polynomials by Horner's rule where numpy takes a matrix product, so a root may differ by an
+ulp (tests hold the two within 2 ulps on every test system, and both to mpmath's roots).
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
@@ -44,6 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..lti.roots import HALLEY_TOLERANCE, refine_brackets
+from . import functions
 from .functions import (
     HIGH_LAMBDA,
     SMALL_LAMBDA,
@@ -52,7 +55,6 @@ from .functions import (
     _df_real,
     _high_table,
     _tip_series_lists,
-    characteristic_one,
 )
 
 _ENV = "FLEXHUB_COMPILED"
@@ -224,6 +226,39 @@ def _rows(x: Any, table: Any, high: Any, series: Any) -> Any:
     )
 
 
+def _value(x: Any, table: Any, high: Any, series: Any) -> Any:
+    """The first of :func:`_rows` alone, by the same operations (so the same double)."""
+    if x <= SMALL_LAMBDA:
+        u = x * x
+        mu = u * u
+        p0 = series[series.size - 1]
+        for q in range(series.size - 2, -1, -1):
+            p0 = p0 * mu + series[q]
+        return -2.0 * p0
+    if x >= HIGH_LAMBDA:
+        return _HORNER(high[0], x) * math.cos(x) + _HORNER(high[1], x) * math.sin(x)
+    e1 = math.exp(-x)
+    co, si = math.cos(x), math.sin(x)
+    chs = e1 * e1
+    shs = 1.0 - chs
+    chs = chs + 1.0
+    e1 = e1 * 2.0
+    shc = shs * co
+    chs_ = chs * si
+    return (
+        _HORNER(table[0], x) * e1
+        + _HORNER(table[1], x) * (shc + chs_)
+        + _HORNER(table[2], x) * (shc - chs_)
+        + _HORNER(table[3], x) * (chs * co)
+        + _HORNER(table[4], x) * (shs * si)
+    )
+
+
+def _values(lam: Any, table: Any, high: Any, series: Any, out: Any) -> None:
+    for i in range(lam.size):
+        out[i] = _VALUE(lam[i], table, high, series)
+
+
 def _halley(
     lo_: Any,
     up_: Any,
@@ -280,14 +315,15 @@ def _halley(
         out[i] = res
 
 
-_SOURCES = {"hub_jw": _hub_jw, "halley": _halley}
+_SOURCES = {"hub_jw": _hub_jw, "halley": _halley, "values": _values}
 _HORNER: Any = None
 _ROWS: Any = None
+_VALUE: Any = None
 
 
 def _kernel(name: str) -> Any:
     """The compiled kernel ``name``, compiled on its first use in the process."""
-    global _DC, _DF, _HORNER, _ROWS
+    global _DC, _DF, _HORNER, _ROWS, _VALUE
     k = _kernels.get(name)
     if k is None:
         nb = _numba()
@@ -297,6 +333,7 @@ def _kernel(name: str) -> Any:
         if _ROWS is None:
             _HORNER = nb.njit(inline="always")(_horner)
             _ROWS = nb.njit(inline="always")(_rows)
+            _VALUE = nb.njit(inline="always")(_value)
         # no disk cache: numba's does not see a change in functions defined in another file
         # (numba/numba#1833), and these call functions.py's formulas
         k = _kernels[name] = nb.njit(nogil=True)(_SOURCES[name])
@@ -332,6 +369,30 @@ def hub_angle_jw(
     return out
 
 
+def _tables(
+    dims: tuple[float, float, float, float], hub: str
+) -> tuple[tuple[float, float, float, float], tuple[NDArray[np.float64], ...]]:
+    r, m, j, h = (float(v) for v in dims)
+    key = (r, m, j, h)
+    series = np.asarray(_tip_series_lists(key)[0 if hub == "clamped" else 1])
+    return key, (_derivative_table(key, hub), _high_table(key, hub), series)
+
+
+def characteristic_one(
+    lam: NDArray[np.float64], dims: tuple[float, float, float, float], hub: str
+) -> NDArray[np.float64]:
+    """:func:`~flexhub.exact.functions.characteristic_one` of one system at each λ (flat),
+    one point at a time: the f that :func:`halley_brackets` steps on, to the last bit (the
+    numpy function's in its last bits). What a root search's grid is evaluated on with the
+    kernels on, where it has a few thousand points or fewer: beyond, numpy's vectorised
+    cosine and sine cost less than the scalar calls do."""
+    _, (table, high, series) = _tables(dims, hub)
+    lam = np.ascontiguousarray(lam, dtype=float).reshape(-1)
+    out = np.empty(lam.size)
+    _kernel("values")(lam, table, high, series, out)
+    return out
+
+
 def halley_brackets(
     dims: tuple[float, float, float, float],
     hub: str,
@@ -360,25 +421,13 @@ def halley_brackets(
         if start is None
         else np.ascontiguousarray(start, dtype=float).reshape(-1)
     )
-    key = tuple(float(v) for v in dims)
-    series = np.asarray(_tip_series_lists(key)[0 if hub == "clamped" else 1])
+    key, tables = _tables(dims, hub)
     out = np.empty(lo.size)
-    _kernel("halley")(
-        lo,
-        up,
-        flo,
-        fup,
-        st,
-        _derivative_table(key, hub),
-        _high_table(key, hub),
-        series,
-        HALLEY_TOLERANCE,
-        out,
-    )
+    _kernel("halley")(lo, up, flo, fup, st, *tables, HALLEY_TOLERANCE, out)
     open_ = np.flatnonzero(np.isnan(out))
     if open_.size:
         out[open_] = refine_brackets(
-            lambda z: characteristic_one(z, key, hub),
+            lambda z: functions.characteristic_one(z, key, hub),
             lo[open_],
             up[open_],
             values=(flo[open_], fup[open_]),

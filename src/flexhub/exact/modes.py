@@ -25,7 +25,9 @@ say when the last step has left an error far below an ulp; safeguarded regula fa
 Anderson–Björck, for any bracket it leaves open). Δ is continuous (the scaled function is Δ
 times a positive factor, which jumps at λ = 1.5 where the series takes over, so its sign is
 Δ's) and changes sign once in each such cell, so no root is skipped or found twice, at any
-mode number: the scaled forms neither overflow nor cancel.
+mode number: the scaled forms neither overflow nor cancel. With the compiled kernels on
+(:mod:`~flexhub.exact.compiled`), the first chunk's grid and every Halley step run in them,
+the rest as above.
 """
 
 from __future__ import annotations
@@ -160,7 +162,9 @@ def natural_lambdas(dims: Dims, n: int, hub: Hub) -> FArray:
                     changes += more
             break
         gs = grid[a : e + 1]
-        g = characteristic_one(gs, dims, hub)
+        g = (compiled.characteristic_one if compiled.wanted() else characteristic_one)(
+            gs, dims, hub
+        )
         if (more := _search(dims, n, hub, gs, roots, g)) < 0:
             return _isolated_by_counting(dims, n, hub, grid)
         changes += more
