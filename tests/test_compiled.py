@@ -173,7 +173,7 @@ def test_compiled_rows_are_the_derivatives_of_the_numpy_path():
         series = np.asarray(_tip_series_lists(dims)[0 if hub == "clamped" else 1])
         tables = (_derivative_table(dims, hub), _high_table(dims, hub), series)
         lam = np.concatenate([np.linspace(0.05, SMALL_LAMBDA, 7), np.geomspace(1.51, 3e3, 40)])
-        got = np.array([compiled._ROWS(x, *tables) for x in lam]).T
+        got = np.array([compiled._ROWS(x, *tables, SMALL_LAMBDA, HIGH_LAMBDA) for x in lam]).T
         # one point at a time: each on the route the kernel takes (two terms from λ = 64)
         want = np.column_stack(
             [characteristic_one_derivatives(lam[i : i + 1], dims, hub) for i in range(lam.size)]
@@ -219,14 +219,20 @@ def test_compiled_search_hands_open_brackets_to_regula_falsi(both, monkeypatch):
 
 
 def test_compiled_values_are_the_f_halley_steps_on_and_the_numpy_functions():
-    from flexhub.exact.functions import characteristic_one, characteristic_one_derivatives
+    from flexhub.exact.functions import (
+        HIGH_LAMBDA,
+        characteristic_one,
+        characteristic_one_derivatives,
+    )
 
     dims = tuple(float(v) for v in HubBeam.paper().dimensionless)
     lam = np.concatenate([np.linspace(0.0, SMALL_LAMBDA, 9), np.geomspace(1.51, 3e5, 200)])
     for hub in ("free", "clamped"):
         got = compiled.characteristic_one(lam, dims, hub)
         _, tables = compiled._tables(dims, hub)
-        np.testing.assert_array_equal(got, [compiled._ROWS(x, *tables)[0] for x in lam])
+        np.testing.assert_array_equal(
+            got, [compiled._ROWS(x, *tables, SMALL_LAMBDA, HIGH_LAMBDA)[0] for x in lam]
+        )
         # the numpy function one point at a time (each on the route the kernel takes), to
         # rounding of the largest of f … f‴ there
         want = np.array([characteristic_one(lam[i : i + 1], dims, hub)[0] for i in range(lam.size)])

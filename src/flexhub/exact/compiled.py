@@ -28,9 +28,10 @@ polynomials by Horner's rule where numpy takes a matrix product, so a root may d
 ulp (tests hold the two within 2 ulps on every test system, and both to mpmath's roots).
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
-kernel (~0.6 s; not cached on disk, see :func:`_kernel`); that pays back only over tens of
-millions of points (θ/u) or thousands of root searches (a design loop that asks a new
-system for its first modes each time), so a short script is faster without it. Turn it on
+kernel: θ/u's in ~0.6 s, not cached on disk (see :func:`_kernel`); the root search's in
+~2.2 s the first time, then loaded from numba's disk cache in ~0.1 s. That pays back only
+over tens of millions of points (θ/u) or thousands of root searches (a design loop that asks
+a new system for its first modes each time), so a short script is faster without it. Turn it on
 with ``FLEXHUB_COMPILED=1`` in the environment or :func:`use`; ``FLEXHUB_COMPILED=0`` (or
 unset) keeps the pure numpy paths. Asked for without numba installed, the first call that
 would use it raises an ``ImportError`` that says how to install it.
@@ -157,14 +158,14 @@ def _horner(row: Any, x: Any) -> Any:
     return v
 
 
-def _rows(x: Any, table: Any, high: Any, series: Any) -> Any:
+def _rows(x: Any, table: Any, high: Any, series: Any, small: Any, two: Any) -> Any:
     """``f, f′, f″, f‴`` of :func:`~flexhub.exact.functions.characteristic_one_derivatives`
     at one λ: the series in μ = λ⁴ and the chain rule at and below λ = 1.5 (its operations
     in its order); the five scaled terms with each polynomial of ``table``
     (:func:`~flexhub.exact.functions._derivative_table`) by Horner's rule below
     :data:`~flexhub.exact.functions.HIGH_LAMBDA`; ``A cos λ + B sin λ`` with the polynomials
     of ``high`` (:func:`~flexhub.exact.functions._high_table`) from there."""
-    if x <= SMALL_LAMBDA:
+    if x <= small:
         u = x * x
         mu = u * u
         p0 = series[series.size - 1]
@@ -184,7 +185,7 @@ def _rows(x: Any, table: Any, high: Any, series: Any) -> Any:
             -2.0 * (16.0 * (l3 * l3) * g2 + 12.0 * u * g1),
             -2.0 * (64.0 * (l3 * l3 * l3) * g3 + 144.0 * (mu * x) * g2 + 24.0 * x * g1),
         )
-    if x >= HIGH_LAMBDA:
+    if x >= two:
         c, s = math.cos(x), math.sin(x)
         return (
             _HORNER(high[0], x) * c + _HORNER(high[1], x) * s,
@@ -226,16 +227,16 @@ def _rows(x: Any, table: Any, high: Any, series: Any) -> Any:
     )
 
 
-def _value(x: Any, table: Any, high: Any, series: Any) -> Any:
+def _value(x: Any, table: Any, high: Any, series: Any, small: Any, two: Any) -> Any:
     """The first of :func:`_rows` alone, by the same operations (so the same double)."""
-    if x <= SMALL_LAMBDA:
+    if x <= small:
         u = x * x
         mu = u * u
         p0 = series[series.size - 1]
         for q in range(series.size - 2, -1, -1):
             p0 = p0 * mu + series[q]
         return -2.0 * p0
-    if x >= HIGH_LAMBDA:
+    if x >= two:
         return _HORNER(high[0], x) * math.cos(x) + _HORNER(high[1], x) * math.sin(x)
     e1 = math.exp(-x)
     co, si = math.cos(x), math.sin(x)
@@ -254,9 +255,9 @@ def _value(x: Any, table: Any, high: Any, series: Any) -> Any:
     )
 
 
-def _values(lam: Any, table: Any, high: Any, series: Any, out: Any) -> None:
+def _values(lam: Any, table: Any, high: Any, series: Any, small: Any, two: Any, out: Any) -> None:
     for i in range(lam.size):
-        out[i] = _VALUE(lam[i], table, high, series)
+        out[i] = _VALUE(lam[i], table, high, series, small, two)
 
 
 def _halley(
@@ -268,6 +269,8 @@ def _halley(
     table: Any,
     high: Any,
     series: Any,
+    small: Any,
+    two: Any,
     tolerance: Any,
     out: Any,
 ) -> None:
@@ -283,7 +286,7 @@ def _halley(
                 x = 0.5 * (lo + up)
         res = math.nan
         for _ in range(30):
-            f, d1, d2, d3 = _ROWS(x, table, high, series)
+            f, d1, d2, d3 = _ROWS(x, table, high, series, small, two)
             if f == 0.0:
                 res = x
                 break
@@ -316,6 +319,7 @@ def _halley(
 
 
 _SOURCES = {"hub_jw": _hub_jw, "halley": _halley, "values": _values}
+_CACHED = ("halley", "values")
 _HORNER: Any = None
 _ROWS: Any = None
 _VALUE: Any = None
@@ -331,12 +335,14 @@ def _kernel(name: str) -> Any:
             _DC = nb.njit(inline="always")(_dc_real)
             _DF = nb.njit(inline="always")(_df_real)
         if _ROWS is None:
-            _HORNER = nb.njit(inline="always")(_horner)
-            _ROWS = nb.njit(inline="always")(_rows)
-            _VALUE = nb.njit(inline="always")(_value)
-        # no disk cache: numba's does not see a change in functions defined in another file
-        # (numba/numba#1833), and these call functions.py's formulas
-        k = _kernels[name] = nb.njit(nogil=True)(_SOURCES[name])
+            _HORNER = nb.njit(_horner)
+            _ROWS = nb.njit(_rows)
+            _VALUE = nb.njit(_value)
+        # no disk cache for θ/u's: numba's does not see a change in functions defined in
+        # another file (numba/numba#1833), and it calls functions.py's formulas. The root
+        # search's are this file's code alone (their tables and bounds are arguments), and
+        # compiling them costs ~2.4 s where loading them costs ~0.1
+        k = _kernels[name] = nb.njit(nogil=True, cache=name in _CACHED)(_SOURCES[name])
     return k
 
 
@@ -389,7 +395,7 @@ def characteristic_one(
     _, (table, high, series) = _tables(dims, hub)
     lam = np.ascontiguousarray(lam, dtype=float).reshape(-1)
     out = np.empty(lam.size)
-    _kernel("values")(lam, table, high, series, out)
+    _kernel("values")(lam, table, high, series, SMALL_LAMBDA, HIGH_LAMBDA, out)
     return out
 
 
@@ -423,7 +429,9 @@ def halley_brackets(
     )
     key, tables = _tables(dims, hub)
     out = np.empty(lo.size)
-    _kernel("halley")(lo, up, flo, fup, st, *tables, HALLEY_TOLERANCE, out)
+    _kernel("halley")(
+        lo, up, flo, fup, st, *tables, SMALL_LAMBDA, HIGH_LAMBDA, HALLEY_TOLERANCE, out
+    )
     open_ = np.flatnonzero(np.isnan(out))
     if open_.size:
         out[open_] = refine_brackets(
