@@ -752,8 +752,12 @@ def markdown(res: dict[str, Any]) -> str:
             + (
                 f"compiled kernels (`flexhub[fast]`, grid and Halley steps): {1e3 * tk:.2f} "
                 f"ms, {tk / one:.3g}× "
-                f"the one function (frequencies within {mo['compiled_max_ulps'][n]:.0f} ulp of "
-                "the numpy path's)"
+                "the one function ("
+                + (
+                    f"frequencies within {ulps:.0f} ulp of the numpy path's)"
+                    if (ulps := mo["compiled_max_ulps"][n])
+                    else "the numpy path's frequencies to the last bit)"
+                )
                 if (tk := mo.get("compiled_seconds", {}).get(n))
                 else ""
             )
