@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import strategies
 from flexhub import ExactModel, HubBeam
@@ -239,3 +240,18 @@ def test_compiled_values_are_the_f_halley_steps_on_and_the_numpy_functions():
         size = np.abs(characteristic_one_derivatives(lam, dims, hub)).max(axis=0)
         assert np.all(np.abs(got - want) <= 1e-13 * size)
         assert np.array_equal(np.sign(got), np.sign(want))
+
+
+@settings(max_examples=12, deadline=None)
+@given(strategies.systems(wide=True), st.sampled_from(["free", "clamped"]))
+def test_compiled_root_search_on_random_systems(system, hub):
+    # the kernels' roots, certified by the count on either side of each (an independent
+    # four-function formula), and within 2 ulps of the numpy path's
+    from flexhub.exact.modes import count_below
+
+    n = 1500
+    ref, got = _both(lambda: _lambdas(system, n, hub))
+    assert (np.abs(got - ref) / np.spacing(ref)).max() <= 2
+    dims = system.dimensionless
+    np.testing.assert_array_equal(count_below(dims, got * (1 - 1e-12), hub), np.arange(n))
+    np.testing.assert_array_equal(count_below(dims, got * (1 + 1e-12), hub), np.arange(1, n + 1))
