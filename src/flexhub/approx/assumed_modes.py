@@ -84,13 +84,16 @@ class AssumedModesModel(DiscreteModel):
     def __repr__(self) -> str:
         return f"AssumedModesModel(n_modes={self.n_modes})"
 
+    def _arguments(self, x: FArray) -> tuple[FArray, FArray, FArray]:
+        """``a = iπ/L``, ``(−1)^{i+1}`` and ``a x`` (shape (len(x), N)) for i = 1..N."""
+        i = np.arange(1, self.n_modes + 1)
+        a = i * np.pi / self.system.length
+        sgn = np.where(i % 2 == 1, 1.0, -1.0)
+        return a, sgn, np.outer(x, a)
+
     def basis(self, x: FArray, order: int = 0) -> FArray:
         """φᵢ^{(order)}(x) for i = 1..N; shape (len(x), N)."""
-        L = self.system.length
-        i = np.arange(1, self.n_modes + 1)
-        a = i * np.pi / L
-        sgn = np.where(i % 2 == 1, 1.0, -1.0)  # (−1)^{i+1}
-        ax = np.outer(x, a)
+        a, sgn, ax = self._arguments(x)
         if order == 0:
             return 1.0 - np.cos(ax) + 0.5 * sgn * ax**2
         if order == 1:
@@ -101,14 +104,21 @@ class AssumedModesModel(DiscreteModel):
             return np.asarray(-(a**3) * np.sin(ax), dtype=float)
         raise ValueError("order must be 0, 1, 2 or 3")
 
+    def _basis_and_curvature(self, x: FArray) -> tuple[FArray, FArray]:
+        """:meth:`basis` of orders 0 and 2 at x from one cosine of each a x: the same
+        operations (so the same doubles), where two calls take the cosine twice (at the
+        quadrature points of N = 100, a sixth of the model's assembly and eigen-solution)."""
+        a, sgn, ax = self._arguments(x)
+        c = np.cos(ax)
+        return 1.0 - c + 0.5 * sgn * ax**2, a**2 * c + sgn * a**2
+
     def _assemble(self) -> None:
         p = self.system
         L, r = p.length, p.hub_radius
         xg, wg = _gauss_legendre(4 * self.n_modes + 40)
         x = 0.5 * L * (xg + 1.0)
         w = 0.5 * L * wg
-        phi = self.basis(x, 0)
-        d2 = self.basis(x, 2)
+        phi, d2 = self._basis_and_curvature(x)
         end = np.array([L])
         phiL = self.basis(end, 0)[0]
         dphiL = self.basis(end, 1)[0]
