@@ -87,9 +87,10 @@ class AssumedModesModel(DiscreteModel):
     def _arguments(self, x: FArray) -> tuple[FArray, FArray, FArray]:
         """``a = iπ/L``, ``(−1)^{i+1}`` and ``a x`` (shape (len(x), N)) for i = 1..N."""
         i = np.arange(1, self.n_modes + 1)
-        a = i * np.pi / self.system.length
-        sgn = np.where(i % 2 == 1, 1.0, -1.0)
-        return a, sgn, np.outer(x, a)
+        a = np.asarray(i * np.pi / self.system.length, dtype=float)
+        sgn: FArray = np.where(i % 2 == 1, 1.0, -1.0)
+        ax: FArray = np.outer(x, a)
+        return a, sgn, ax
 
     def basis(self, x: FArray, order: int = 0) -> FArray:
         """φᵢ^{(order)}(x) for i = 1..N; shape (len(x), N)."""
