@@ -123,18 +123,15 @@ class AssumedModesModel(DiscreteModel):
         end = np.array([L])
         phiL = self.basis(end, 0)[0]
         dphiL = self.basis(end, 1)[0]
-        mqq = (
-            p.linear_density * (phi * w[:, None]).T @ phi
-            + p.tip_mass * np.outer(phiL, phiL)
-            + p.tip_inertia * np.outer(dphiL, dphiL)
-        )
+        # the beam's own mass matrix, formed once: M_qq adds the tip's to it
+        mbeam = p.linear_density * (phi * w[:, None]).T @ phi
+        mqq = mbeam + p.tip_mass * np.outer(phiL, phiL) + p.tip_inertia * np.outer(dphiL, dphiL)
         mtq = (
             p.linear_density * ((r + x) * w) @ phi
             + p.tip_mass * (r + L) * phiL
             + p.tip_inertia * dphiL
         )
         g = np.sqrt(p.bending_stiffness * w)[:, None] * d2
-        mbeam = p.linear_density * (phi * w[:, None]).T @ phi
         self._build(mtq, mqq, g.T @ g, g, mbeam)
 
     @property
