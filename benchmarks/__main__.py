@@ -330,7 +330,10 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
 
 
 def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
-    """3. Assembly plus eigen-solution of the assumed-modes model."""
+    """3. Assembly plus eigen-solution of the assumed-modes model, timed in turn with its
+    floors, all on the BLAS threads flexhub.lti.blas gives small dense problems."""
+    from flexhub.lti import blas
+
     system = HubBeam.paper()
     out = {}
     for n in sizes["am"]:
@@ -340,14 +343,22 @@ def bench_assumed_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
                 warnings.simplefilter("ignore", IllConditionedWarning)
                 AssumedModesModel(system, n).natural_frequencies(min(6, n))
 
-        out[str(n)] = timeit(run, repeat)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", IllConditionedWarning)
             am = AssumedModesModel(system, n)
         K, M = np.asarray(am.stiffness_matrix), np.asarray(am.mass_matrix)
-        out[f"{n}_eigh"] = timeit(
-            lambda K=K, M=M: scipy.linalg.eigh(K, M, eigvals_only=True), repeat
-        )
+        # the square-root form's own floor: the values-only SVD of G D R⁻¹ (DiscreteModel's
+        # _modes, which keeps mode 1's accuracy where eigh(K, M) would square its error)
+        d = 1.0 / np.sqrt(np.diag(M))
+        R = scipy.linalg.cholesky(M * np.outer(d, d))
+        A = scipy.linalg.solve_triangular(R, (am.strain_matrix() * d).T, trans="T").T
+        with blas.small_dense(A.shape[1]):
+            out[str(n)], out[f"{n}_eigh"], out[f"{n}_svd"] = timeit_side(
+                run,
+                lambda K=K, M=M: scipy.linalg.eigh(K, M, eigvals_only=True),
+                lambda A=A: scipy.linalg.svd(A, compute_uv=False),
+                repeat=repeat,
+            )
         k = min(6, n)
         ref = ExactModel(system).natural_frequencies(k)
         out.setdefault("errors", {})[str(n)] = float(
@@ -781,11 +792,18 @@ def markdown(res: dict[str, Any]) -> str:
         if n.endswith("_eigh") or n == "errors":
             continue
         fl = res["assumed_modes"][f"{n}_eigh"]
+        svd = res["assumed_modes"].get(f"{n}_svd")
         lines.append(
             f"| 3. assumed modes N={n}: assembly + eigen | {1e3 * t:.1f} ms (floor: "
-            f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms; its first frequencies'"
-            f" largest error against exact: {res['assumed_modes']['errors'][n]:.1e}) | |"
-            f" {t / fl:.3g}× floor |"
+            f"`scipy.linalg.eigh` of its K, M alone, {1e3 * fl:.2f} ms"
+            + (
+                f"; the values-only SVD of G R⁻¹ its square-root form takes instead, for mode "
+                f"1's accuracy, {1e3 * svd:.2f} ms: {t / svd:.3g}×"
+                if svd
+                else ""
+            )
+            + f"; its first frequencies' largest error against exact: "
+            f"{res['assumed_modes']['errors'][n]:.1e}) | | {t / fl:.3g}× floor |"
         )
     bt = res["blas_threads"]
     if bt.get("available"):
