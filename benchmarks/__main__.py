@@ -789,7 +789,7 @@ def markdown(res: dict[str, Any]) -> str:
             f"{row['seconds'] / mo['exact_seconds_fem_modes']:.3g}× |"
         )
     for n, t in res["assumed_modes"].items():
-        if n.endswith("_eigh") or n == "errors":
+        if not n.isdigit():  # the floors ("20_eigh", "20_svd") and the errors
             continue
         fl = res["assumed_modes"][f"{n}_eigh"]
         svd = res["assumed_modes"].get(f"{n}_svd")
