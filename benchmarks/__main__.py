@@ -803,7 +803,12 @@ def markdown(res: dict[str, Any]) -> str:
                 else ""
             )
             + f"; its first frequencies' largest error against exact: "
-            f"{res['assumed_modes']['errors'][n]:.1e}) | | {t / fl:.3g}× floor |"
+            f"{res['assumed_modes']['errors'][n]:.1e}) | | "
+            + (
+                f"{t / svd:.3g}× floor (the SVD; {t / fl:.3g}× eigh) |"
+                if svd
+                else f"{t / fl:.3g}× floor |"
+            )
         )
     bt = res["blas_threads"]
     if bt.get("available"):
