@@ -201,10 +201,11 @@ def test_compiled_search_hands_open_brackets_to_regula_falsi(both, monkeypatch):
 
     from flexhub.lti.roots import refine_brackets
 
-    calls = []
+    calls, widths = [], []
 
     def counted(f, lo, up, **kw):
         calls.append(lo.size)
+        widths.append(float(np.max(up - lo)))
         return refine_brackets(f, lo, up, **kw)
 
     system = HubBeam.paper()
@@ -214,6 +215,7 @@ def test_compiled_search_hands_open_brackets_to_regula_falsi(both, monkeypatch):
     monkeypatch.setattr(compiled, "refine_brackets", counted)
     _, got = both(lambda: _lambdas(system, 40, "free"))
     assert calls == [39]  # all but the first root (λ₁ = 1.30, on the series branch)
+    assert widths[0] < 1e-6  # handed over as the 30 bisections left them, not cells of π/2
     assert got[0] == ref[0]
     # regula falsi closes each bracket to 2 ulps and takes its midpoint
     assert (np.abs(got - ref) / np.spacing(ref)).max() <= 2

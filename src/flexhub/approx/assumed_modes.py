@@ -108,7 +108,7 @@ class AssumedModesModel(DiscreteModel):
     def _basis_and_curvature(self, x: FArray) -> tuple[FArray, FArray]:
         """:meth:`basis` of orders 0 and 2 at x from one cosine of each a x: the same
         operations (so the same doubles), where two calls take the cosine twice (at the
-        quadrature points of N = 100, a sixth of the model's assembly and eigen-solution)."""
+        quadrature points of N = 100, a tenth of the model's assembly and eigen-solution)."""
         a, sgn, ax = self._arguments(x)
         c = np.cos(ax)
         return 1.0 - c + 0.5 * sgn * ax**2, a**2 * c + sgn * a**2

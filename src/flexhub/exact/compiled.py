@@ -29,7 +29,7 @@ ulp (tests hold the two within 2 ulps on every test system, and both to mpmath's
 
 Off unless asked for. The first use in a process imports numba (~0.3 s) and compiles the
 kernel: θ/u's in ~0.6 s, not cached on disk (see :func:`_kernel`); the root search's in
-~2.2 s the first time, then loaded from numba's disk cache in ~0.1 s. That pays back only
+2–3 s the first time, then loaded from numba's disk cache in ~0.4 s. That pays back only
 over tens of millions of points (θ/u) or thousands of root searches (a design loop that asks
 a new system for its first modes each time), so a short script is faster without it. Turn it on
 with ``FLEXHUB_COMPILED=1`` in the environment or :func:`use`; ``FLEXHUB_COMPILED=0`` (or
@@ -260,6 +260,22 @@ def _values(lam: Any, table: Any, high: Any, series: Any, small: Any, two: Any, 
         out[i] = _VALUE(lam[i], table, high, series, small, two)
 
 
+def _inside(x: Any, lo: Any, up: Any) -> Any:
+    """roots.py's ``_inside`` at one point: x if strictly inside (lo, up); one ulp inside an
+    end that x is on or past by at most four ulps; else the midpoint."""
+    if x > lo and x < up:
+        return x
+    if x >= up and x - up <= 4.0 * np.spacing(abs(up)):
+        v = np.nextafter(up, lo)
+        if v > lo and v < up:
+            return v
+    if x <= lo and lo - x <= 4.0 * np.spacing(abs(lo)):
+        v = np.nextafter(lo, up)
+        if v > lo and v < up:
+            return v
+    return 0.5 * (lo + up)
+
+
 def _halley(
     lo_: Any,
     up_: Any,
@@ -275,15 +291,15 @@ def _halley(
     out: Any,
 ) -> None:
     """:func:`~flexhub.lti.roots.halley_brackets` one bracket at a time, on :func:`_rows`:
-    the same start, steps, stop and bracket; NaN where 30 steps leave a bracket open."""
+    the same start, steps, stop and bracket. Where 30 steps leave a bracket open, NaN, and
+    the bracket as they left it (and f at its ends) in ``lo_``, ``up_``, ``flo_``, ``fup_``."""
     for i in range(lo_.size):
         lo, up, flo, fup = lo_[i], up_[i], flo_[i], fup_[i]
         pos_lo = flo > 0
         x = start[i]
         if not (x > lo and x < up):  # (NaN: no start given) the regula falsi point
             x = (lo * fup - up * flo) / (fup - flo)
-            if not (x > lo and x < up):
-                x = 0.5 * (lo + up)
+        x = _INSIDE(x, lo, up)
         res = math.nan
         for _ in range(30):
             f, d1, d2, d3 = _ROWS(x, table, high, series, small, two)
@@ -303,19 +319,13 @@ def _halley(
                 res = xn
                 break
             if (f > 0) == pos_lo:  # the root is in (x, up]
-                lo = x
+                lo, flo = x, f
             else:
-                up = x
-            # roots.py's _inside
-            if xn > lo and xn < up:
-                x = xn
-            elif xn >= up and xn - up <= 4.0 * np.spacing(abs(up)) and np.nextafter(up, lo) > lo:
-                x = np.nextafter(up, lo)
-            elif xn <= lo and lo - xn <= 4.0 * np.spacing(abs(lo)) and np.nextafter(lo, up) < up:
-                x = np.nextafter(lo, up)
-            else:
-                x = 0.5 * (lo + up)
+                up, fup = x, f
+            x = _INSIDE(xn, lo, up)
         out[i] = res
+        if math.isnan(res):
+            lo_[i], up_[i], flo_[i], fup_[i] = lo, up, flo, fup
 
 
 _SOURCES = {"hub_jw": _hub_jw, "halley": _halley, "values": _values}
@@ -323,11 +333,12 @@ _CACHED = ("halley", "values")
 _HORNER: Any = None
 _ROWS: Any = None
 _VALUE: Any = None
+_INSIDE: Any = None
 
 
 def _kernel(name: str) -> Any:
     """The compiled kernel ``name``, compiled on its first use in the process."""
-    global _DC, _DF, _HORNER, _ROWS, _VALUE
+    global _DC, _DF, _HORNER, _ROWS, _VALUE, _INSIDE
     k = _kernels.get(name)
     if k is None:
         nb = _numba()
@@ -338,10 +349,11 @@ def _kernel(name: str) -> Any:
             _HORNER = nb.njit(_horner)
             _ROWS = nb.njit(_rows)
             _VALUE = nb.njit(_value)
+            _INSIDE = nb.njit(_inside)
         # no disk cache for θ/u's: numba's does not see a change in functions defined in
         # another file (numba/numba#1833), and it calls functions.py's formulas. The root
         # search's are this file's code alone (their tables and bounds are arguments), and
-        # compiling them costs ~2.4 s where loading them costs ~0.1
+        # compiling them costs 2-3 s where loading them costs ~0.4
         k = _kernels[name] = nb.njit(nogil=True, cache=name in _CACHED)(_SOURCES[name])
     return k
 
@@ -389,8 +401,8 @@ def characteristic_one(
 ) -> NDArray[np.float64]:
     """:func:`~flexhub.exact.functions.characteristic_one` of one system at each λ (flat),
     one point at a time: the f that :func:`halley_brackets` steps on, to the last bit (the
-    numpy function's in its last bits). What a root search's grid is evaluated on with the
-    kernels on, where it has a few thousand points or fewer: beyond, numpy's vectorised
+    numpy function's in its last bits). What the first chunk of a root search's grid (up to
+    8192 points) is evaluated on with the kernels on: beyond, at high λ, numpy's vectorised
     cosine and sine cost less than the scalar calls do."""
     _, (table, high, series) = _tables(dims, hub)
     lam = np.ascontiguousarray(lam, dtype=float).reshape(-1)
@@ -417,11 +429,12 @@ def halley_brackets(
     where numpy takes a matrix product, and take the two-term forms from λ = 64 on however
     the points are grouped, so they differ in the last bits and a root may differ by an ulp
     (tests hold the two to 2 ulps). A bracket that 30 steps leave open is finished by
-    :func:`~flexhub.lti.roots.refine_brackets`, as there.
+    :func:`~flexhub.lti.roots.refine_brackets` from where they left it, as there.
     """
-    lo = np.ascontiguousarray(lo, dtype=float).reshape(-1)
-    up = np.ascontiguousarray(up, dtype=float).reshape(-1)
-    flo, fup = (np.ascontiguousarray(v, dtype=float).reshape(-1) for v in values)
+    # copies: the kernel leaves the brackets it could not close in them, narrowed
+    lo = np.array(lo, dtype=float).reshape(-1)
+    up = np.array(up, dtype=float).reshape(-1)
+    flo, fup = (np.array(v, dtype=float).reshape(-1) for v in values)
     st = (
         np.full(lo.size, np.nan)
         if start is None
