@@ -199,35 +199,48 @@ def _tip(f0: Any, f1: Any, f2: Any, f3: Any, mu: Any, dims: Any) -> tuple[Any, A
 
 
 class _Series:
-    """A power series in μ, truncated after ``_NTERMS`` terms (exact up to that degree)."""
+    """A power series in μ, truncated after ``_NTERMS`` terms (exact up to that degree).
+
+    Each operation wraps its result array as it is (:meth:`_wrap`): the copy into a fresh
+    array of zeros that the constructor makes cost as much as the arithmetic, and a new
+    system's :func:`tip_series` takes some 60 of them."""
+
+    __slots__ = ("c",)
 
     def __init__(self, c: Any) -> None:
         self.c = np.zeros(_NTERMS)
         c = np.asarray(c, dtype=float)[:_NTERMS]
         self.c[: c.size] = c
 
+    @classmethod
+    def _wrap(cls, c: NDArray[np.float64]) -> _Series:
+        """The series with coefficients ``c`` (already ``_NTERMS`` of them), not copied."""
+        out = cls.__new__(cls)
+        out.c = c
+        return out
+
     @staticmethod
     def _of(o: Any) -> NDArray[np.float64]:
         return o.c if isinstance(o, _Series) else np.array([float(o)] + [0.0] * (_NTERMS - 1))
 
     def __add__(self, o: Any) -> _Series:
-        return _Series(self.c + self._of(o))
+        return self._wrap(self.c + self._of(o))
 
     __radd__ = __add__
 
     def __sub__(self, o: Any) -> _Series:
-        return _Series(self.c - self._of(o))
+        return self._wrap(self.c - self._of(o))
 
     def __rsub__(self, o: Any) -> _Series:
-        return _Series(self._of(o) - self.c)
+        return self._wrap(self._of(o) - self.c)
 
     def __neg__(self) -> _Series:
-        return _Series(-self.c)
+        return self._wrap(-self.c)
 
     def __mul__(self, o: Any) -> _Series:
         if isinstance(o, _Series):
-            return _Series(np.convolve(self.c, o.c)[:_NTERMS])
-        return _Series(self.c * float(o))
+            return self._wrap(np.convolve(self.c, o.c)[:_NTERMS])
+        return self._wrap(self.c * float(o))
 
     __rmul__ = __mul__
 
@@ -253,12 +266,10 @@ def tip_series(dims: tuple[float, float, float, float]) -> NDArray[np.float64]:
     out = np.array([det.c, den.c])
     mags = np.abs(out) * (SMALL_LAMBDA**4 * (1 + 1e-12)) ** np.arange(out.shape[1])
     tail = np.cumsum(mags[:, ::-1], axis=1)[:, ::-1]  # tail[:, k]: the terms k, k+1, … summed
-    keep = [
-        k
-        for k in range(1, out.shape[1] + 1)
-        if k == out.shape[1] or np.all(tail[:, k] <= 2.0**-64 * tail[:, 0])
-    ]
-    out = np.ascontiguousarray(out[:, : keep[0]])
+    # the first k from which the tail is negligible in both rows (else all of them)
+    negligible = np.flatnonzero(np.all(tail[:, 1:] <= 2.0**-64 * tail[:, :1], axis=0))
+    keep = int(negligible[0]) + 1 if negligible.size else out.shape[1]
+    out = np.ascontiguousarray(out[:, :keep])
     out.setflags(write=False)
     return out
 
@@ -783,19 +794,24 @@ def _series_derivatives(coef: list[float], lam: Any) -> Any:
 _TABLE_CHUNK = 2048
 
 
-def _derivative(poly: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
-    """d/dλ of Σ pᵢ(λ) Tᵢ as the polynomials of the same five terms (coefficients of λ⁰, λ¹, …).
+def _derivative(poly: NDArray[np.float64]) -> NDArray[np.float64]:
+    """d/dλ of Σ pᵢ(λ) Tᵢ as the polynomials of the same five terms: rows i of ``poly`` (and
+    of the result) are pᵢ's coefficients of λ⁰, λ¹, ….
 
     Each Tᵢ is 2e^{−λ} times an unscaled term whose derivative is again a term,
     ``(sh c + ch s)′ = 2 ch c``, ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s``,
     ``(sh s)′ = sh c + ch s`` (and 1′ = 0), and 2e^{−λ} gives −1 times the whole: so the new
-    polynomials are ``pᵢ′ − pᵢ`` plus those the derivatives of the terms move in.
+    polynomials are ``pᵢ′ − pᵢ`` plus those the derivatives of the terms move in. On the
+    whole table at once (numpy's ``polyder`` row by row cost 0.1 ms a derivative, most of a
+    new system's first root search).
     """
-    out = [np.append(np.polynomial.polynomial.polyder(c), 0.0) - c for c in poly]
-    out[1] = out[1] + poly[4]  # (sh s)′ = sh c + ch s
-    out[2] = out[2] + poly[3]  # (ch c)′ = sh c − ch s
-    out[3] = out[3] + 2.0 * poly[1]  # (sh c + ch s)′ = 2 ch c
-    out[4] = out[4] - 2.0 * poly[2]  # (sh c − ch s)′ = −2 sh s
+    out = np.zeros_like(poly)
+    out[:, :-1] = poly[:, 1:] * np.arange(1, poly.shape[1])  # pᵢ′ (one degree less)
+    out -= poly
+    out[1] += poly[4]  # (sh s)′ = sh c + ch s
+    out[2] += poly[3]  # (ch c)′ = sh c − ch s
+    out[3] += 2.0 * poly[1]  # (sh c + ch s)′ = 2 ch c
+    out[4] -= 2.0 * poly[2]  # (sh c − ch s)′ = −2 sh s
     return out
 
 
@@ -816,10 +832,10 @@ def _derivative_table(dims: tuple[float, float, float, float], hub: str) -> NDAr
         terms.append({2: -z, 6: z6})
     else:
         terms = [{0: 1.0, 4: j * m}, {3: -j}, {1: m}, {0: 1.0, 4: -j * m}, {}]
-    blocks = [[np.array([c.get(k, 0.0) for k in range(9)]) for c in terms]]
+    blocks = [np.array([[c.get(k, 0.0) for k in range(9)] for c in terms])]
     for _ in range(3):
         blocks.append(_derivative(blocks[-1]))
-    out = np.array([row for block in blocks for row in block])
+    out = np.concatenate(blocks)
     out.setflags(write=False)
     return out
 
