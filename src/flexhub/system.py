@@ -47,20 +47,23 @@ _LABELS = {"name", "units"}
 
 
 def _check_number(field: str, value: Any, positive: bool) -> float:
-    # any real scalar (Python or numpy: numbers.Real covers np.int64, np.float32), not bool
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    # any real scalar (Python or numpy: numbers.Real covers np.int64, np.float32), not bool;
+    # a plain float first (the ABC check costs more than the rest of this function)
+    if type(value) is not float and (
+        isinstance(value, bool) or not isinstance(value, numbers.Real)
+    ):
         raise ValueError(f"{field} must be a real number, got {type(value).__name__} {value!r}")
     try:
         v = float(value)
     except OverflowError:
         v = math.inf
+    if math.isfinite(v) and (v > 0.0 if positive else v >= 0.0):
+        return v
     allowed = "a finite number > 0" if positive else "a finite number >= 0"
     shown = repr(value) if len(repr(value)) <= 40 else f"{v:.3g}"
     if not math.isfinite(v):
         raise ValueError(f"{field} = {shown} is not allowed: it must be {allowed}")
-    if (positive and v <= 0.0) or (not positive and v < 0.0):
-        raise ValueError(f"{field} = {shown} is out of range: it must be {allowed}")
-    return v
+    raise ValueError(f"{field} = {shown} is out of range: it must be {allowed}")
 
 
 def _check_appendages(value: Any) -> int:
@@ -135,7 +138,13 @@ def check_scales(v: Mapping[str, Any]) -> tuple[Any, Any]:
             )
         ]
     for what, val, lo, hi in checks:
-        bad = ~(np.isfinite(val) & (val >= lo) & (val <= hi))
+        if np.ndim(val) == 0:  # one system: a float's comparisons, not four numpy calls
+            x = float(val)
+            if math.isfinite(x) and lo <= x <= hi:
+                continue
+            bad = np.asarray(True)
+        else:
+            bad = ~(np.isfinite(val) & (val >= lo) & (val <= hi))
         if bad.any():
             where = "" if bad.ndim == 0 else f" at point {int(np.flatnonzero(bad)[0])}"
             x = float(val[bad][0]) if bad.ndim else float(val)
