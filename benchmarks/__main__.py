@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import itertools
 import json
 import os
 import platform
@@ -250,6 +251,53 @@ def _modes_against_mpmath(exact: ExactModel, modes: list[int]) -> dict[str, floa
     return out
 
 
+def _design_loop(
+    system: HubBeam, kernels_on: Callable[..., Any] | None, repeat: int, n: int = 20
+) -> dict[str, Any]:
+    """The first n frequencies of a new system each call (its tip mass changed, as a design
+    loop does): every per-system table is made again. Timed in turn with the same system
+    each call, with the compiled kernels, and with assumed modes (N = n) of new systems."""
+    from flexhub.exact import compiled
+
+    masses = itertools.count()
+
+    def new() -> HubBeam:
+        return system.replace(tip_mass=0.1 + 1e-9 * next(masses))  # never the same twice
+
+    def with_kernels() -> Any:
+        compiled.use(True)
+        try:
+            return ExactModel(new()).natural_frequencies(n)
+        finally:
+            compiled.use(None)
+
+    def assumed() -> Any:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IllConditionedWarning)
+            return AssumedModesModel(new(), n).natural_frequencies(n)
+
+    funcs = [
+        lambda: ExactModel(new()).natural_frequencies(n),
+        lambda: ExactModel(system).natural_frequencies(n),
+        assumed,
+    ]
+    t_new, t_same, t_am, *t_kern = timeit_side(
+        *funcs, *([with_kernels] if kernels_on is not None else []), repeat=5 * repeat
+    )
+    exact_w = ExactModel(system).natural_frequencies(n)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IllConditionedWarning)
+        am_err = np.abs(AssumedModesModel(system, n).natural_frequencies(n) / exact_w - 1)
+    return {
+        "modes": n,
+        "new_system_seconds": t_new,
+        "same_system_seconds": t_same,
+        "compiled_new_system_seconds": t_kern[0] if t_kern else None,
+        "assumed_modes_seconds": t_am,
+        "assumed_modes_max_rel_error": float(am_err.max()),
+    }
+
+
 def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
     """2. Exact natural frequencies against a finite-element model sized for 100 modes."""
     system = HubBeam.paper()
@@ -305,6 +353,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         out["exact_seconds"][str(n)] = t
         out["floor_seconds"][str(n)] = fl
         out["one_function_seconds"][str(n)] = one
+    out["design_loop"] = _design_loop(system, kernels_on if have_numba else None, repeat)
     out["mp_rel_error"] = _modes_against_mpmath(exact, sizes["modes_mp"])
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)
@@ -773,6 +822,18 @@ def markdown(res: dict[str, Any]) -> str:
                 else ""
             )
             + f" | {t / fl:.3g}× floor |"
+        )
+    if dl := mo.get("design_loop"):
+        kern = dl.get("compiled_new_system_seconds")
+        lines.append(
+            f"| 2. design loop: the first {dl['modes']} frequencies of a new system each call "
+            f"(`replace(tip_mass=...)`) | exact: {1e3 * dl['new_system_seconds']:.2f} ms (the "
+            f"same system each call: {1e3 * dl['same_system_seconds']:.2f} ms"
+            + (f"; compiled kernels: {1e3 * kern:.2f} ms" if kern else "")
+            + f") | assumed modes N={dl['modes']} of the same new systems: "
+            f"{1e3 * dl['assumed_modes_seconds']:.2f} ms, max error "
+            f"{dl['assumed_modes_max_rel_error']:.1e} | "
+            f"{dl['assumed_modes_seconds'] / dl['new_system_seconds']:.3g}× |"
         )
     if mo.get("mp_rel_error"):
         errs = ", ".join(
