@@ -11,7 +11,10 @@ together, in array code.
 # %%
 # A grid of tip mass and length
 # -----------------------------
+import time
+
 import numpy as np
+from scipy.optimize import brentq
 
 from flexhub import (
     PD,
@@ -30,6 +33,27 @@ grid = {"tip_mass": np.linspace(0.0, 0.5, 11), "length": np.linspace(3.0, 5.0, 9
 ds = sweep(base, grid, quantities=["omega"], n_modes=3, progress=False)
 print(ds)
 fig = sweep_plot(ds.assign(omega1=ds["omega"].sel(mode=1)), "omega1")
+
+# %%
+# A design loop
+# -------------
+# Which tip mass puts the first flexible frequency at 5 rad/s? A root finder asks a new
+# system for its first frequency at each step: the exact one, certified by the mode count,
+# at about the cost of a 20-assumed-modes model (benchmark 2's design loop). In a long loop,
+# ``FLEXHUB_COMPILED=1`` with ``pip install "flexhub[fast]"`` takes about a third off.
+asked = []
+
+
+def first_frequency(tip_mass: float) -> float:
+    asked.append(tip_mass)
+    return float(ExactModel(base.replace(tip_mass=tip_mass)).natural_frequencies(1)[0])
+
+
+t0 = time.perf_counter()
+m_star = brentq(lambda m: first_frequency(m) - 5.0, 0.0, 0.5, xtol=1e-12)
+elapsed = time.perf_counter() - t0
+print(f"tip mass {m_star:.10f} slug puts mode 1 at {first_frequency(m_star):.12f} rad/s")
+print(f"{len(asked) - 1} systems asked, {1e3 * elapsed / (len(asked) - 1):.2f} ms each")
 
 # %%
 # Closed-loop damping over the tip mass
