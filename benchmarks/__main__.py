@@ -251,9 +251,7 @@ def _modes_against_mpmath(exact: ExactModel, modes: list[int]) -> dict[str, floa
     return out
 
 
-def _design_loop(
-    system: HubBeam, kernels_on: Callable[..., Any] | None, repeat: int, n: int = 20
-) -> dict[str, Any]:
+def _design_loop(system: HubBeam, have_numba: bool, repeat: int, n: int = 20) -> dict[str, Any]:
     """The first n frequencies of a new system each call (its tip mass changed, as a design
     loop does): every per-system table is made again. Timed in turn with the same system
     each call, with the compiled kernels, and with assumed modes (N = n) of new systems."""
@@ -282,7 +280,7 @@ def _design_loop(
         assumed,
     ]
     t_new, t_same, t_am, *t_kern = timeit_side(
-        *funcs, *([with_kernels] if kernels_on is not None else []), repeat=5 * repeat
+        *funcs, *([with_kernels] if have_numba else []), repeat=5 * repeat
     )
     exact_w = ExactModel(system).natural_frequencies(n)
     with warnings.catch_warnings():
@@ -353,7 +351,7 @@ def bench_modes(sizes: dict[str, int], repeat: int) -> dict[str, Any]:
         out["exact_seconds"][str(n)] = t
         out["floor_seconds"][str(n)] = fl
         out["one_function_seconds"][str(n)] = one
-    out["design_loop"] = _design_loop(system, kernels_on if have_numba else None, repeat)
+    out["design_loop"] = _design_loop(system, have_numba, repeat)
     out["mp_rel_error"] = _modes_against_mpmath(exact, sizes["modes_mp"])
     n_fem = sizes["fem_modes"]
     ref = exact.natural_frequencies(n_fem)

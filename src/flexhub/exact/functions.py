@@ -203,7 +203,7 @@ class _Series:
 
     Each operation wraps its result array as it is (:meth:`_wrap`): the copy into a fresh
     array of zeros that the constructor makes cost as much as the arithmetic, and a new
-    system's :func:`tip_series` takes some 60 of them."""
+    system's :func:`tip_series` takes some 40 of them."""
 
     __slots__ = ("c",)
 
@@ -802,8 +802,8 @@ def _derivative(poly: NDArray[np.float64]) -> NDArray[np.float64]:
     ``(sh c + ch s)′ = 2 ch c``, ``(sh c − ch s)′ = −2 sh s``, ``(ch c)′ = sh c − ch s``,
     ``(sh s)′ = sh c + ch s`` (and 1′ = 0), and 2e^{−λ} gives −1 times the whole: so the new
     polynomials are ``pᵢ′ − pᵢ`` plus those the derivatives of the terms move in. On the
-    whole table at once (numpy's ``polyder`` row by row cost 0.1 ms a derivative, most of a
-    new system's first root search).
+    whole table at once (numpy's ``polyder`` row by row cost 0.1 ms a derivative, three of
+    them a quarter of a new system's first root search).
     """
     out = np.zeros_like(poly)
     out[:, :-1] = poly[:, 1:] * np.arange(1, poly.shape[1])  # pᵢ′ (one degree less)
