@@ -158,14 +158,47 @@ def _horner(row: Any, x: Any) -> Any:
     return v
 
 
+def _terms(x: Any) -> Any:
+    """``2e^{−λ}`` and the scaled products of :func:`~flexhub.exact.functions._real_terms`
+    at one λ, in its order of operations."""
+    e1 = math.exp(-x)
+    co, si = math.cos(x), math.sin(x)
+    chs = e1 * e1
+    shs = 1.0 - chs
+    chs = chs + 1.0
+    e1 = e1 * 2.0
+    shc = shs * co
+    chs_ = chs * si
+    return e1, shc + chs_, shc - chs_, chs * co, shs * si
+
+
+def _block(table: Any, b: int, x: Any, t: Any) -> Any:
+    """Σᵢ pᵢ(λ) Tᵢ for the five polynomials of ``table`` from row ``b`` (Horner's rule)."""
+    return (
+        _HORNER(table[b], x) * t[0]
+        + _HORNER(table[b + 1], x) * t[1]
+        + _HORNER(table[b + 2], x) * t[2]
+        + _HORNER(table[b + 3], x) * t[3]
+        + _HORNER(table[b + 4], x) * t[4]
+    )
+
+
+def _pair(high: Any, b: int, x: Any, c: Any, s: Any) -> Any:
+    """``A cos λ + B sin λ`` for the rows ``b``, ``b + 1`` of ``high``."""
+    return _HORNER(high[b], x) * c + _HORNER(high[b + 1], x) * s
+
+
 def _rows(x: Any, table: Any, high: Any, series: Any, small: Any, two: Any) -> Any:
     """``f, f′, f″, f‴`` of :func:`~flexhub.exact.functions.characteristic_one_derivatives`
-    at one λ: the series in μ = λ⁴ and the chain rule at and below λ = 1.5 (its operations
-    in its order); the five scaled terms with each polynomial of ``table``
+    at one λ: the series in μ = λ⁴ and the chain rule at and below λ = 1.5; the five scaled
+    terms with each polynomial of ``table``
     (:func:`~flexhub.exact.functions._derivative_table`) by Horner's rule below
     :data:`~flexhub.exact.functions.HIGH_LAMBDA`; ``A cos λ + B sin λ`` with the polynomials
     of ``high`` (:func:`~flexhub.exact.functions._high_table`) from there."""
     if x <= small:
+        # functions._series_derivatives' operations in its order, copied rather than called:
+        # a kernel cached on disk must not call another file's code (numba/numba#1833 would
+        # keep a stale copy); the tests hold the two equal bit for bit
         u = x * x
         mu = u * u
         p0 = series[series.size - 1]
@@ -188,71 +221,27 @@ def _rows(x: Any, table: Any, high: Any, series: Any, small: Any, two: Any) -> A
     if x >= two:
         c, s = math.cos(x), math.sin(x)
         return (
-            _HORNER(high[0], x) * c + _HORNER(high[1], x) * s,
-            _HORNER(high[2], x) * c + _HORNER(high[3], x) * s,
-            _HORNER(high[4], x) * c + _HORNER(high[5], x) * s,
-            _HORNER(high[6], x) * c + _HORNER(high[7], x) * s,
+            _PAIR(high, 0, x, c, s),
+            _PAIR(high, 2, x, c, s),
+            _PAIR(high, 4, x, c, s),
+            _PAIR(high, 6, x, c, s),
         )
-    # _real_terms at one point
-    e1 = math.exp(-x)
-    co, si = math.cos(x), math.sin(x)
-    chs = e1 * e1
-    shs = 1.0 - chs
-    chs = chs + 1.0
-    e1 = e1 * 2.0
-    shc = shs * co
-    chs_ = chs * si
-    t1, t2, t3, t4 = shc + chs_, shc - chs_, chs * co, shs * si
+    t = _TERMS(x)
     return (
-        _HORNER(table[0], x) * e1
-        + _HORNER(table[1], x) * t1
-        + _HORNER(table[2], x) * t2
-        + _HORNER(table[3], x) * t3
-        + _HORNER(table[4], x) * t4,
-        _HORNER(table[5], x) * e1
-        + _HORNER(table[6], x) * t1
-        + _HORNER(table[7], x) * t2
-        + _HORNER(table[8], x) * t3
-        + _HORNER(table[9], x) * t4,
-        _HORNER(table[10], x) * e1
-        + _HORNER(table[11], x) * t1
-        + _HORNER(table[12], x) * t2
-        + _HORNER(table[13], x) * t3
-        + _HORNER(table[14], x) * t4,
-        _HORNER(table[15], x) * e1
-        + _HORNER(table[16], x) * t1
-        + _HORNER(table[17], x) * t2
-        + _HORNER(table[18], x) * t3
-        + _HORNER(table[19], x) * t4,
+        _BLOCK(table, 0, x, t),
+        _BLOCK(table, 5, x, t),
+        _BLOCK(table, 10, x, t),
+        _BLOCK(table, 15, x, t),
     )
 
 
 def _value(x: Any, table: Any, high: Any, series: Any, small: Any, two: Any) -> Any:
     """The first of :func:`_rows` alone, by the same operations (so the same double)."""
-    if x <= small:
-        u = x * x
-        mu = u * u
-        p0 = series[series.size - 1]
-        for q in range(series.size - 2, -1, -1):
-            p0 = p0 * mu + series[q]
-        return -2.0 * p0
+    if x <= small:  # (a few points of a grid)
+        return _ROWS(x, table, high, series, small, two)[0]
     if x >= two:
-        return _HORNER(high[0], x) * math.cos(x) + _HORNER(high[1], x) * math.sin(x)
-    e1 = math.exp(-x)
-    co, si = math.cos(x), math.sin(x)
-    chs = e1 * e1
-    shs = 1.0 - chs
-    chs = chs + 1.0
-    e1 = e1 * 2.0
-    shc = shs * co
-    chs_ = chs * si
-    return (
-        _HORNER(table[0], x) * e1
-        + _HORNER(table[1], x) * (shc + chs_)
-        + _HORNER(table[2], x) * (shc - chs_)
-        + _HORNER(table[3], x) * (chs * co)
-        + _HORNER(table[4], x) * (shs * si)
-    )
+        return _PAIR(high, 0, x, math.cos(x), math.sin(x))
+    return _BLOCK(table, 0, x, _TERMS(x))
 
 
 def _values(lam: Any, table: Any, high: Any, series: Any, small: Any, two: Any, out: Any) -> None:
@@ -331,6 +320,9 @@ def _halley(
 _SOURCES = {"hub_jw": _hub_jw, "halley": _halley, "values": _values}
 _CACHED = ("halley", "values")
 _HORNER: Any = None
+_TERMS: Any = None
+_BLOCK: Any = None
+_PAIR: Any = None
 _ROWS: Any = None
 _VALUE: Any = None
 _INSIDE: Any = None
@@ -338,7 +330,7 @@ _INSIDE: Any = None
 
 def _kernel(name: str) -> Any:
     """The compiled kernel ``name``, compiled on its first use in the process."""
-    global _DC, _DF, _HORNER, _ROWS, _VALUE, _INSIDE
+    global _DC, _DF, _HORNER, _TERMS, _BLOCK, _PAIR, _ROWS, _VALUE, _INSIDE
     k = _kernels.get(name)
     if k is None:
         nb = _numba()
@@ -347,6 +339,9 @@ def _kernel(name: str) -> Any:
             _DF = nb.njit(inline="always")(_df_real)
         if _ROWS is None:
             _HORNER = nb.njit(_horner)
+            _TERMS = nb.njit(_terms)
+            _BLOCK = nb.njit(_block)
+            _PAIR = nb.njit(_pair)
             _ROWS = nb.njit(_rows)
             _VALUE = nb.njit(_value)
             _INSIDE = nb.njit(_inside)
